@@ -1,0 +1,27 @@
+# The two commands a fresh machine needs: `make demo` and `make test` (each sets up .venv first).
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+SCENARIOS := scenarios/experiment1.yaml scenarios/experiment2.yaml
+
+.PHONY: setup demo test bench clean
+
+$(BIN)/knoxel: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	@touch $@
+
+setup: $(BIN)/knoxel
+
+demo: $(BIN)/knoxel
+	$(BIN)/knoxel demo $(SCENARIOS) --data data
+
+test: $(BIN)/knoxel
+	$(BIN)/pytest -q
+
+bench: $(BIN)/knoxel
+	$(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) .prefect

@@ -1,0 +1,340 @@
+"""Scenario files: typed models and loading (the contract is ../shared/SCENARIOS.md).
+
+A scenario is checked completely before anything is written. Every fault is reported as
+one ``ScenarioError`` naming the file, the key path (``demonstrations[0].objects[2].shape``)
+and what is wrong; the CLI turns it into one line and exit code 2.
+
+The learner must never read ``Demonstration.steps`` or ``Reproduction.expect``: those are
+for the demonstrating robot, the simulator and evaluation only.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from knoxel.errors import ScenarioError
+
+Shape = Literal["cube", "cylinder", "prism", "pallet"]
+Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Unit = Annotated[float, Field(ge=0.0, le=1.0)]
+
+DEFAULT_DESK_SIZE = (1.0, 0.7)
+# Footprints closer than this are treated as overlapping: the physics would push them apart.
+OVERLAP_TOLERANCE = 0.002
+
+
+class _Strict(BaseModel):
+    # Unknown keys are errors: a misspelt optional key would otherwise be silently ignored.
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Vision(_Strict):
+    fps: float = Field(30.0, gt=0, le=1000, description="camera frame rate (Hz)")
+    sigma: float = Field(0.0033, ge=0, le=0.1, description="position noise std dev per axis (m), eq. (2)")
+
+
+class Desk(_Strict):
+    id: str = Field(pattern=r"^[A-Za-z0-9_-]+$")
+    xy: Vec2
+    size: Annotated[list[float], Field(min_length=2, max_length=2)] = list(DEFAULT_DESK_SIZE)
+
+    @field_validator("size")
+    @classmethod
+    def _positive(cls, v: list[float]) -> list[float]:
+        if any(s <= 0 for s in v):
+            raise ValueError("desk size must be positive")
+        return v
+
+
+class SceneObject(_Strict):
+    id: str = Field(pattern=r"^[A-Za-z0-9_-]+$")
+    shape: Shape
+    size: Union[float, Vec3]
+    rgb: Annotated[list[Unit], Field(min_length=3, max_length=3)]
+    xy: Vec2
+    yaw: float = 0.0
+    class_: str | None = Field(None, alias="class")
+    capacity: int | None = Field(None, ge=1)
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    @model_validator(mode="after")
+    def _shape_rules(self) -> "SceneObject":
+        if self.shape == "pallet":
+            if not isinstance(self.size, list):
+                raise ValueError("a pallet's size is its [x, y, z] outer extent")
+            if self.capacity is None:
+                raise ValueError("a pallet needs a capacity")
+        elif isinstance(self.size, list):
+            raise ValueError(f"a {self.shape}'s size is one number (m)")
+        sizes = self.size if isinstance(self.size, list) else [self.size]
+        if any(s <= 0 or s > 2.0 for s in sizes):
+            raise ValueError("size must be positive and at most 2 m")
+        return self
+
+    @property
+    def instance_of(self) -> str:
+        return self.class_ or self.id
+
+    @property
+    def extent(self) -> tuple[float, float, float]:
+        """Axis-aligned outer extent (x, y, z) in the object's own frame (m)."""
+        if isinstance(self.size, list):
+            return (self.size[0], self.size[1], self.size[2])
+        s = float(self.size)
+        if self.shape == "prism":  # upright equilateral triangle of side s, height s
+            return (s, s * math.sqrt(3) / 2, s)
+        return (s, s, s)
+
+    def footprint_half(self) -> tuple[float, float]:
+        """Half extents of the yaw-rotated footprint's bounding box on the desk (m)."""
+        ex, ey, _ = self.extent
+        c, s = abs(math.cos(self.yaw)), abs(math.sin(self.yaw))
+        return (0.5 * (ex * c + ey * s), 0.5 * (ex * s + ey * c))
+
+
+class PlacedObject(SceneObject):
+    desk: str
+
+
+class Stack(_Strict):
+    stack: str
+    onto: str
+
+
+class Put(_Strict):
+    put: str
+    in_: str = Field(alias="in")
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+class Move(_Strict):
+    move: str
+    to: Vec2
+
+
+def _step_kind(raw: Any) -> str | None:
+    if isinstance(raw, BaseModel):
+        return type(raw).__name__
+    if isinstance(raw, dict):
+        for key, tag in (("stack", "Stack"), ("put", "Put"), ("move", "Move")):
+            if key in raw:
+                return tag
+    return None
+
+
+Step = Annotated[
+    Union[Annotated[Stack, Tag("Stack")], Annotated[Put, Tag("Put")], Annotated[Move, Tag("Move")]],
+    Discriminator(
+        _step_kind,
+        custom_error_type="step_kind",
+        custom_error_message="a step is {stack: A, onto: B}, {put: A, in: P} or {move: A, to: [x, y]}",
+    ),
+]
+
+
+class Demonstration(_Strict):
+    desk: str
+    objects: Annotated[list[SceneObject], Field(min_length=1)]
+    steps: Annotated[list[Step], Field(min_length=1)]
+
+
+class ExpectedConcept(BaseModel):
+    model_config = ConfigDict(extra="allow", frozen=True)
+    source: dict[str, str]
+    target: dict[str, str]
+    relation: str
+
+    @field_validator("relation", mode="before")
+    @classmethod
+    def _yaml11_on(cls, v: Any) -> Any:
+        # PyYAML reads a bare `on` as True; the intent is unambiguous, so accept it.
+        return "on" if v is True else v
+
+
+class Expect(BaseModel):
+    model_config = ConfigDict(extra="allow", frozen=True)
+    concepts: list[ExpectedConcept] = []
+    relations: int | None = Field(None, ge=0)
+
+
+class RobotStart(_Strict):
+    desk: str
+
+
+class Reproduction(_Strict):
+    robot: RobotStart
+    objects: Annotated[list[PlacedObject], Field(min_length=1)]
+    expect: Expect = Expect()
+
+
+class Scenario(_Strict):
+    name: str = Field(pattern=r"^[a-z0-9_-]+$")
+    description: str | None = None
+    seed: int
+    vision: Vision = Vision()
+    desks: Annotated[list[Desk], Field(min_length=1)]
+    demonstrations: Annotated[list[Demonstration], Field(min_length=1)]
+    reproduction: Reproduction
+
+    def desk(self, desk_id: str) -> Desk:
+        return next(d for d in self.desks if d.id == desk_id)
+
+    @model_validator(mode="after")
+    def _references(self) -> "Scenario":
+        _unique([d.id for d in self.desks], "desks", "desk id")
+        desks = {d.id: d for d in self.desks}
+        for i, demo in enumerate(self.demonstrations):
+            where = f"demonstrations[{i}]"
+            if demo.desk not in desks:
+                raise _KeyFault(f"{where}.desk", f"unknown desk {demo.desk!r}")
+            _unique([o.id for o in demo.objects], f"{where}.objects", "object id")
+            _check_layout(demo.objects, {o.id: desks[demo.desk] for o in demo.objects}, f"{where}.objects")
+            _check_steps(demo, desks[demo.desk], where)
+        rep = self.reproduction
+        if rep.robot.desk not in desks:
+            raise _KeyFault("reproduction.robot.desk", f"unknown desk {rep.robot.desk!r}")
+        _unique([o.id for o in rep.objects], "reproduction.objects", "object id")
+        for j, o in enumerate(rep.objects):
+            if o.desk not in desks:
+                raise _KeyFault(f"reproduction.objects[{j}].desk", f"unknown desk {o.desk!r}")
+        _check_layout(rep.objects, {o.id: desks[o.desk] for o in rep.objects}, "reproduction.objects")
+        return self
+
+
+class _KeyFault(ValueError):
+    """A fault found by a cross-field check, carrying its own key path."""
+
+    def __init__(self, path: str, message: str):
+        super().__init__(message)
+        self.path = path
+        self.message = message
+
+
+def _unique(ids: list[str], where: str, what: str) -> None:
+    seen: set[str] = set()
+    for k, i in enumerate(ids):
+        if i in seen:
+            raise _KeyFault(f"{where}[{k}].id", f"duplicate {what} {i!r}")
+        seen.add(i)
+
+
+def _check_layout(objects: list[SceneObject], desk_of: dict[str, Desk], where: str) -> None:
+    for k, o in enumerate(objects):
+        desk = desk_of[o.id]
+        hx, hy = o.footprint_half()
+        if abs(o.xy[0]) + hx > desk.size[0] / 2 + 1e-9 or abs(o.xy[1]) + hy > desk.size[1] / 2 + 1e-9:
+            raise _KeyFault(f"{where}[{k}].xy", f"object {o.id!r} is placed off desk {desk.id!r} (size {desk.size})")
+    for k, a in enumerate(objects):
+        for b in objects[:k]:
+            if desk_of[a.id].id != desk_of[b.id].id:
+                continue
+            (ax, ay), (bx, by) = a.footprint_half(), b.footprint_half()
+            if (abs(a.xy[0] - b.xy[0]) < ax + bx - OVERLAP_TOLERANCE
+                    and abs(a.xy[1] - b.xy[1]) < ay + by - OVERLAP_TOLERANCE):
+                raise _KeyFault(f"{where}[{k}].xy", f"object {a.id!r} overlaps {b.id!r}")
+
+
+def _check_steps(demo: Demonstration, desk: Desk, where: str) -> None:
+    by_id = {o.id: o for o in demo.objects}
+    for k, step in enumerate(demo.steps):
+        path = f"{where}.steps[{k}]"
+        if isinstance(step, Stack):
+            names = [("stack", step.stack), ("onto", step.onto)]
+        elif isinstance(step, Put):
+            names = [("put", step.put), ("in", step.in_)]
+        else:
+            names = [("move", step.move)]
+        for key, name in names:
+            if name not in by_id:
+                raise _KeyFault(f"{path}.{key}", f"unknown object {name!r}")
+        if by_id[names[0][1]].shape == "pallet":
+            raise _KeyFault(f"{path}.{names[0][0]}", f"the robot does not carry pallets ({names[0][1]!r})")
+        if len(names) == 2 and names[0][1] == names[1][1]:
+            raise _KeyFault(path, f"an object cannot be placed relative to itself ({names[0][1]!r})")
+        if isinstance(step, Put) and by_id[step.in_].shape != "pallet":
+            raise _KeyFault(f"{path}.in", f"{step.in_!r} is a {by_id[step.in_].shape}, not a pallet")
+        if isinstance(step, Stack) and by_id[step.onto].shape == "pallet":
+            raise _KeyFault(f"{path}.onto", f"{step.onto!r} is a pallet: use put/in")
+        if isinstance(step, Move):
+            hx, hy = by_id[step.move].footprint_half()
+            if abs(step.to[0]) + hx > desk.size[0] / 2 or abs(step.to[1]) + hy > desk.size[1] / 2:
+                raise _KeyFault(f"{path}.to", f"position {step.to} is off desk {desk.id!r}")
+
+
+def _format_loc(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in ("Stack", "Put", "Move", "function-after[_shape_rules(), SceneObject]"):
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(top level)"
+
+
+def _first_error(err: ValidationError) -> tuple[str, str]:
+    e = err.errors()[0]
+    ctx_err = (e.get("ctx") or {}).get("error")
+    if isinstance(ctx_err, _KeyFault):
+        return ctx_err.path, ctx_err.message
+    loc = tuple(p for p in e["loc"] if not (isinstance(p, str) and ("[" in p or p in ("float", "list[float]", "int"))))
+    msg = e["msg"].removeprefix("Value error, ")
+    if e["type"] == "missing":
+        msg = "required key is missing"
+    elif e["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif e["type"] == "literal_error":
+        msg = f"{e.get('input')!r} is not one of {e['ctx']['expected']}"
+    return _format_loc(loc), msg
+
+
+def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
+    if not isinstance(data, dict):
+        raise ScenarioError(source, "(top level)", "a scenario is a YAML mapping")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        path, msg = _first_error(err)
+        more = len(err.errors()) - 1
+        raise ScenarioError(source, path, msg + (f" (and {more} more)" if more > 0 else "")) from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ScenarioError(str(path), "(file)", e.strerror or str(e)) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "(file)"
+        raise ScenarioError(str(path), where, f"YAML syntax error: {getattr(e, 'problem', None) or e}") from None
+    return parse_scenario(data, str(path))
+
+
+def scenario_fingerprint(scenario: Scenario) -> dict[str, Any]:
+    """The scenario as plain data (aliases as in the file), for cache keys and manifests."""
+    return scenario.model_dump(mode="json", by_alias=True)
+
+
+_ = re  # re is kept for pattern reuse by callers
