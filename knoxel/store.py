@@ -1,0 +1,367 @@
+"""Versioned artifacts on disk: the catalog, atomic writes, manifests, checksums, pinned reads.
+
+Formats and the on-disk layout are Kedro's: ``catalog.yaml`` is a Kedro catalog and every
+artifact is a versioned kedro-datasets dataset, so a version of ``frames`` lives at
+``<data>/frames.parquet/<version>/frames.parquet`` and can be read with plain pandas or with
+``kedro.io.DataCatalog``. What Kedro does not give, this module adds:
+
+- **Atomic versions.** A stage's outputs are written into ``<data>/.staging/`` first, each
+  with its ``manifest.json``, and only then renamed into place (a rename within one file
+  system is atomic). A reader never sees a half-written version; a killed run leaves only
+  staging debris, which the next store removes.
+- **Manifests.** Input versions, parameters, code version, cache key, row count, checksum
+  and time of every version, so a version says how it was made.
+- **Checks on read.** The checksum is verified and the table is validated against its
+  pandera schema every time it is loaded.
+
+Versions are Kedro timestamps (``2026-12-13T02.20.58.744Z``), so they sort by time.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import shutil
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+import pandas as pd
+import yaml
+from kedro.io import DataCatalog
+from kedro.io.core import generate_timestamp
+from pydantic import BaseModel, ConfigDict
+
+from knoxel.errors import ArtifactError, InputError
+
+CATALOG_PATH = Path(__file__).resolve().parent.parent / "catalog.yaml"
+MANIFEST = "manifest.json"
+STAGING = ".staging"
+RUNS = "runs"
+
+
+class ArtifactRef(BaseModel):
+    """A small, typed handle on one version of one artifact; what Prefect tasks pass around."""
+
+    model_config = ConfigDict(frozen=True)
+    name: str
+    version: str
+
+    def __str__(self) -> str:
+        return f"{self.name}@{self.version}"
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One catalog entry: Kedro's dataset config plus knoxel's metadata."""
+
+    name: str
+    kedro: dict[str, Any]
+    stage: str
+    schema: str | None
+    description: str
+    evaluation_only: bool
+
+    @property
+    def filename(self) -> str:
+        return Path(self.kedro["filepath"]).name
+
+    @property
+    def is_table(self) -> bool:
+        return self.schema is not None
+
+    @property
+    def is_image(self) -> bool:
+        return self.kedro["type"].startswith("pillow.")
+
+
+class Catalog:
+    """The artifacts declared in ``catalog.yaml`` (one place says what flows between stages)."""
+
+    def __init__(self, path: Path = CATALOG_PATH):
+        raw = yaml.safe_load(Path(path).read_text())
+        self.entries: dict[str, Entry] = {}
+        for name, cfg in raw.items():
+            meta = (cfg.get("metadata") or {}).get("knoxel") or {}
+            if "stage" not in meta:
+                raise ValueError(f"{path}: {name}: metadata.knoxel.stage is required")
+            self.entries[name] = Entry(
+                name=name,
+                kedro={k: v for k, v in cfg.items() if k != "metadata"},
+                stage=meta["stage"],
+                schema=meta.get("schema"),
+                description=meta.get("description", ""),
+                evaluation_only=bool(meta.get("evaluation_only", False)),
+            )
+
+    def __getitem__(self, name: str) -> Entry:
+        try:
+            return self.entries[name]
+        except KeyError:
+            raise InputError(f"unknown artifact {name!r}; the catalog has: {', '.join(self.entries)}") from None
+
+    def __iter__(self):
+        return iter(self.entries.values())
+
+    def written_by(self, stage: str) -> list[str]:
+        return [e.name for e in self if e.stage == stage]
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class Store:
+    """Artifacts under one data dir, as the catalog declares them."""
+
+    def __init__(self, data_dir: str | Path, catalog: Catalog | None = None):
+        self.root = Path(data_dir).resolve()
+        self.catalog = catalog or Catalog()
+        self._clean_staging()
+
+    # -- where things are ---------------------------------------------------------------
+    def artifact_dir(self, name: str) -> Path:
+        return self.root / self.catalog[name].kedro["filepath"]
+
+    def version_dir(self, ref: ArtifactRef) -> Path:
+        return self.artifact_dir(ref.name) / ref.version
+
+    def file(self, ref: ArtifactRef) -> Path:
+        return self.version_dir(ref) / self.catalog[ref.name].filename
+
+    # -- versions -----------------------------------------------------------------------
+    def versions(self, name: str) -> list[str]:
+        """Complete versions of an artifact, oldest first."""
+        d = self.artifact_dir(name)
+        if not d.is_dir():
+            return []
+        return sorted(v.name for v in d.iterdir() if (v / MANIFEST).is_file())
+
+    def latest(self, name: str) -> ArtifactRef | None:
+        vs = self.versions(name)
+        return ArtifactRef(name=name, version=vs[-1]) if vs else None
+
+    def resolve(self, name: str, version: str | None = None) -> ArtifactRef:
+        """The pinned version if given (it must exist), else the latest; InputError if none."""
+        self.catalog[name]
+        if version is None:
+            ref = self.latest(name)
+            if ref is None:
+                raise InputError(f"no version of {name!r} in {self.root}; run the stage that writes it "
+                                 f"({self.catalog[name].stage}) first")
+            return ref
+        if version not in self.versions(name):
+            raise InputError(f"{name!r} has no version {version!r} in {self.root}")
+        return ArtifactRef(name=name, version=version)
+
+    def manifest(self, ref: ArtifactRef) -> dict[str, Any]:
+        try:
+            return json.loads((self.version_dir(ref) / MANIFEST).read_text())
+        except (OSError, ValueError) as e:
+            raise ArtifactError(f"{ref}: manifest unreadable: {e}") from None
+
+    # -- reading ------------------------------------------------------------------------
+    def load(self, ref: ArtifactRef, verify: bool = True) -> Any:
+        """The artifact's data; checksum verified and tables validated against their schema."""
+        entry = self.catalog[ref.name]
+        path = self.file(ref)
+        if not path.is_file():
+            raise InputError(f"{ref}: file {path} is missing")
+        if verify:
+            expected = self.manifest(ref).get("checksum")
+            actual = _sha256(path)
+            if expected != actual:
+                raise ArtifactError(f"{ref}: checksum mismatch in {path} (the file is damaged; "
+                                    f"rerun stage {entry.stage} to write a new version)")
+        data = self._kedro(entry, self.root, load_version=ref.version).load(ref.name)
+        if entry.is_table:
+            data = self._validate(entry, data, f"{ref} (on read)")
+        return data
+
+    # -- writing ------------------------------------------------------------------------
+    def commit(self, stage: str, outputs: dict[str, Any], manifest: dict[str, Any]) -> dict[str, ArtifactRef]:
+        """Write one stage run's outputs as new versions, atomically each; returns their refs.
+
+        Tables are validated before anything is written. All outputs of one run share one
+        version string; ``manifest`` (inputs, params, cache key...) is stored with each.
+        """
+        expected = set(self.catalog.written_by(stage))
+        if set(outputs) != expected:
+            raise ValueError(f"stage {stage} must write {sorted(expected)}, got {sorted(outputs)}")
+        prepared = {}
+        for name, data in outputs.items():
+            entry = self.catalog[name]
+            if entry.is_table:
+                data = self._validate(entry, data, f"{name} (written by {stage})")
+            elif entry.is_image and isinstance(data, (bytes, bytearray)):
+                from PIL import Image
+
+                data = Image.open(io.BytesIO(bytes(data)))
+                data.load()
+            prepared[name] = data
+
+        staging = self.root / STAGING / f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        staging.mkdir(parents=True)
+        try:
+            files = {}
+            for name, data in prepared.items():
+                entry = self.catalog[name]
+                self._kedro(entry, staging, save_version="staged").save(name, data)
+                files[name] = staging / entry.kedro["filepath"] / "staged" / entry.filename
+            version = self._reserve(list(prepared))
+            refs = {}
+            for name, data in prepared.items():
+                entry = self.catalog[name]
+                meta = dict(manifest)
+                meta.update(
+                    artifact=name, version=version, stage=stage, format=entry.kedro["type"],
+                    rows=int(len(data)) if entry.is_table else None,
+                    checksum=_sha256(files[name]),
+                    created=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                    outputs=sorted(prepared),
+                )
+                mpath = files[name].parent / MANIFEST
+                mpath.write_text(json.dumps(meta, indent=2, sort_keys=True, default=str))
+                for f in (files[name], mpath):
+                    with open(f, "rb+") as fh:
+                        os.fsync(fh.fileno())
+                ref = ArtifactRef(name=name, version=version)
+                dst = self.version_dir(ref)
+                os.rename(files[name], dst / entry.filename)
+                # The manifest goes last: a version is visible only once its manifest is there.
+                os.rename(mpath, dst / MANIFEST)
+                _fsync_dir(dst)
+                refs[name] = ref
+            return refs
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+
+    def _reserve(self, names: list[str]) -> str:
+        """A version string free for every one of ``names``: its (empty) folders are made here.
+
+        mkdir is atomic, so two runs writing at once can never take the same version.
+        """
+        for _ in range(100):
+            version = generate_timestamp()
+            made = []
+            try:
+                for name in names:
+                    d = self.artifact_dir(name) / version
+                    d.parent.mkdir(parents=True, exist_ok=True)
+                    d.mkdir()
+                    made.append(d)
+                return version
+            except FileExistsError:
+                for d in made:
+                    d.rmdir()
+                time.sleep(0.002)
+        raise ArtifactError(f"could not reserve a new version for {names}")
+
+    # -- caching support ----------------------------------------------------------------
+    def find_run(self, stage: str, cache_key: str) -> dict[str, ArtifactRef] | None:
+        """The outputs of an earlier complete run of ``stage`` with this cache key, if any."""
+        names = self.catalog.written_by(stage)
+        for version in reversed(self.versions(names[0])):
+            ref = ArtifactRef(name=names[0], version=version)
+            try:
+                if self.manifest(ref).get("cache_key") != cache_key:
+                    continue
+            except ArtifactError:
+                continue
+            if all(version in self.versions(n) for n in names):
+                return {n: ArtifactRef(name=n, version=version) for n in names}
+        return None
+
+    # -- runs -------------------------------------------------------------------------
+    # A run record says which version of every artifact one run used or wrote, so "the
+    # latest" means "as of the most recent run" even when that run was served from cache.
+    def record_run(self, record: dict[str, Any]) -> Path:
+        runs = self.root / RUNS
+        runs.mkdir(parents=True, exist_ok=True)
+        name = f"{generate_timestamp()}-{uuid.uuid4().hex[:6]}.json"
+        tmp = runs / f".{name}.tmp"
+        tmp.write_text(json.dumps(record, indent=2, sort_keys=True, default=str))
+        os.replace(tmp, runs / name)
+        return runs / name
+
+    def runs(self) -> list[dict[str, Any]]:
+        d = self.root / RUNS
+        if not d.is_dir():
+            return []
+        out = []
+        for f in sorted(d.glob("*.json")):
+            try:
+                out.append(json.loads(f.read_text()))
+            except ValueError:
+                continue
+        return out
+
+    def current(self, name: str, version: str | None = None) -> ArtifactRef:
+        """A pinned version, else the one the most recent run used, else the latest."""
+        if version is None:
+            for run in reversed(self.runs()):
+                v = run.get("artifacts", {}).get(name)
+                if v and v in self.versions(name):
+                    return ArtifactRef(name=name, version=v)
+        return self.resolve(name, version)
+
+    # -- internals ----------------------------------------------------------------------
+    def _kedro(self, entry: Entry, root: Path, load_version: str | None = None, save_version: str | None = None) -> DataCatalog:
+        cfg = dict(entry.kedro, filepath=str(root / entry.kedro["filepath"]), versioned=True)
+        return DataCatalog.from_config(
+            {entry.name: cfg},
+            load_versions={entry.name: load_version} if load_version else None,
+            save_version=save_version,
+        )
+
+    @staticmethod
+    def _validate(entry: Entry, df: Any, what: str) -> pd.DataFrame:
+        import pandera.errors
+        from schemas import SCHEMAS
+
+        if not isinstance(df, pd.DataFrame):
+            raise ArtifactError(f"{what}: expected a table, got {type(df).__name__}")
+        try:
+            return SCHEMAS[entry.schema].validate(df.reset_index(drop=True))
+        except (pandera.errors.SchemaError, pandera.errors.SchemaErrors) as e:
+            first = str(e).strip().splitlines()[0]
+            raise ArtifactError(f"{what}: does not match schema {entry.schema}: {first}") from None
+
+    def _clean_staging(self) -> None:
+        staging = self.root / STAGING
+        if not staging.is_dir():
+            return
+        for d in staging.iterdir():
+            pid = d.name.split("-", 1)[0]
+            if pid.isdigit() and not _pid_alive(int(pid)):
+                shutil.rmtree(d, ignore_errors=True)
+
+
+def refs_by_name(refs: Iterable[ArtifactRef]) -> dict[str, str]:
+    return {r.name: r.version for r in refs}
