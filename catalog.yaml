@@ -94,7 +94,7 @@ scene:
 scene_before:
   type: pillow.ImageDataset
   filepath: scene_before.png
-  metadata: {knoxel: {stage: scene, format: png,
+  metadata: {knoxel: {stage: execute, format: png,
     description: "a render of the reproduction scene before execution"}}
 
 domain:

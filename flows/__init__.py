@@ -1,0 +1,2 @@
+"""Prefect flows: learn (demonstrations -> concepts), reproduce (concepts + new scene ->
+outcome), run (both), stage (one stage alone)."""

@@ -1,0 +1,67 @@
+"""A flow's running record: which version of each artifact it has, and how each stage ended."""
+
+from __future__ import annotations
+
+import time
+
+from knoxel.errors import KnoxelError, StageError
+from knoxel.store import ArtifactRef
+from tasks import STAGES, TASKS, RunSpec, StageResult
+
+
+class Trace:
+    """Runs stages in the order a flow calls them, feeding each the refs the others made."""
+
+    def __init__(self, spec: RunSpec, pinned: dict[str, ArtifactRef] | None = None, until: str | None = None):
+        self.spec = spec
+        self.until = until
+        self._stopped = False
+        self.refs: dict[str, ArtifactRef] = dict(pinned or {})
+        self.results: list[StageResult] = []
+
+    def step(self, name: str) -> dict[str, ArtifactRef] | None:
+        """Run stage ``name`` as a Prefect task; None if that stage is not implemented yet."""
+        if self._stopped:
+            self.results.append(StageResult(stage=name, state="Skipped", message=f"after --until {self.until}"))
+            return None
+        if name == self.until:
+            self._stopped = True
+        if name not in STAGES:
+            self.results.append(StageResult(stage=name, state="Skipped", message="not implemented yet"))
+            return None
+        stage = STAGES[name]
+        missing = [i for i in stage.inputs if i not in self.refs]
+        if missing:
+            self.results.append(StageResult(stage=name, state="Skipped", message=f"no input {', '.join(missing)}"))
+            return None
+        inputs = {i: self.refs[i] for i in stage.inputs}
+        started = time.time()
+        state = TASKS[name](self.spec, inputs, return_state=True)
+        seconds = time.time() - started
+        if state.is_failed() or state.is_crashed():
+            exc = state.result(raise_on_failure=False)
+            self.results.append(StageResult(stage=name, state="Failed", seconds=seconds, message=str(exc)))
+            if isinstance(exc, KnoxelError):
+                if not isinstance(exc, StageError) and exc.exit_code == 1:
+                    raise StageError(name, str(exc)) from exc
+                raise exc
+            raise StageError(name, f"{type(exc).__name__}: {exc}") from (exc if isinstance(exc, BaseException) else None)
+        outputs = state.result()
+        self.refs.update(outputs)
+        self.results.append(StageResult(stage=name, state=state.name, outputs=outputs, seconds=seconds))
+        return outputs
+
+    @property
+    def stopped_at(self) -> str | None:
+        """The last stage that ran, when a later one was skipped; None when all ran."""
+        done = [r.stage for r in self.results if r.state not in ("Skipped",)]
+        skipped = [r for r in self.results if r.state == "Skipped" and r.message == "not implemented yet"]
+        return done[-1] if skipped and done else None
+
+    def record(self) -> dict:
+        return {
+            "scenario": self.spec.scenario_path,
+            "overrides": self.spec.overrides,
+            "artifacts": {k: v.version for k, v in self.refs.items()},
+            "stages": [r.model_dump(mode="json") for r in self.results],
+        }

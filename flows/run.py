@@ -1,0 +1,40 @@
+"""Flow `run`: the whole chain for one scenario, and flow `stage`: one stage alone."""
+
+from __future__ import annotations
+
+from prefect import flow
+
+from flows._trace import Trace
+from flows.learn import learn_steps
+from flows.reproduce import reproduce_steps
+from knoxel.store import ArtifactRef
+from tasks import STAGES, RunSpec
+
+
+def _finish(trace: Trace) -> Trace:
+    trace.spec.store.record_run(trace.record())
+    return trace
+
+
+@flow(name="knoxel-run", log_prints=False)
+def run(spec: RunSpec, until: str | None = None) -> Trace:
+    """The whole chain; with ``until``, stop after that stage."""
+    trace = Trace(spec, until=until)
+    try:
+        reproduce_steps(learn_steps(trace))
+    finally:
+        _finish(trace)
+    return trace
+
+
+@flow(name="knoxel-stage", log_prints=False)
+def stage(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
+    """Run one stage on stored inputs: the pinned versions, else those of the latest run."""
+    store = spec.store
+    refs: dict[str, ArtifactRef] = {i: store.current(i, pins.get(i)) for i in STAGES[name].inputs}
+    trace = Trace(spec, pinned=refs)
+    try:
+        trace.step(name)
+    finally:
+        _finish(trace)
+    return trace

@@ -1,0 +1,237 @@
+"""The `knoxel` command line: run flows, rerun one stage, list versions, show artifacts.
+
+Every user-facing fault ends as one line on stderr and a non-zero exit code (2 for bad
+input such as a broken scenario or an unknown version); ``--debug`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+import knoxel.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from knoxel.errors import InputError, KnoxelError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Learn concepts from demonstrations, plan them in PDDL, do them again.")
+out = Console()
+err = Console(stderr=True)
+
+DATA = typer.Option(Path("data"), "--data", help="the data dir artifacts are versioned in")
+SET = typer.Option(None, "--set", help="override a parameter: SECTION.NAME=VALUE (see `knoxel params`)")
+DEBUG = typer.Option(False, "--debug", help="show tracebacks")
+
+
+def _fail(e: BaseException, debug: bool) -> None:
+    if debug:
+        raise e
+    code = e.exit_code if isinstance(e, KnoxelError) else 1
+    msg = e.line() if isinstance(e, KnoxelError) else f"{type(e).__name__}: {e}"
+    err.print(f"knoxel: {msg}", markup=False, highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def _overrides(sets: Optional[list[str]]) -> dict[str, Any]:
+    from knoxel.config import parse_value
+
+    result = {}
+    for item in sets or []:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise InputError(f"--set {item}: expected SECTION.NAME=VALUE")
+        result[key.strip()] = parse_value(value.strip())
+    return result
+
+
+def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
+    from knoxel.config import load_config
+    from knoxel.scenario import load_scenario
+    from tasks import RunSpec
+
+    load_scenario(scenario)  # a broken file stops here, before anything is written
+    overrides = _overrides(sets)
+    load_config(overrides)
+    return RunSpec(scenario_path=str(scenario), data_dir=str(data), overrides=overrides)
+
+
+def _stage_table(trace, title: str) -> Table:
+    t = Table(title=title, title_justify="left")
+    t.add_column("stage")
+    t.add_column("state")
+    t.add_column("seconds", justify="right")
+    t.add_column("outputs")
+    styles = {"Completed": "green", "Cached": "cyan", "Failed": "red", "Skipped": "dim"}
+    for r in trace.results:
+        outs = ", ".join(str(ref) for ref in r.outputs.values()) or r.message
+        t.add_row(r.stage, f"[{styles.get(r.state, '')}]{r.state}[/]", f"{r.seconds:.1f}", outs)
+    return t
+
+
+@app.command()
+def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: Path = DATA,
+        set_: Optional[list[str]] = SET,
+        until: Optional[str] = typer.Option(None, "--until", help="stop after this stage"),
+        debug: bool = DEBUG) -> None:
+    """Run the whole chain for SCENARIO: simulate, learn, plan, execute, check."""
+    try:
+        from tasks import ORDER
+
+        if until is not None and until not in ORDER:
+            raise InputError(f"--until {until}: unknown stage; stages: {', '.join(ORDER)}")
+        spec = _spec(scenario, data, set_)
+        from flows.run import run as run_flow
+
+        trace = run_flow(spec, until)
+        out.print(_stage_table(trace, f"knoxel run {scenario}  (data: {data})"))
+        if trace.stopped_at:
+            skipped = [r.stage for r in trace.results if r.message == "not implemented yet"]
+            out.print(f"stopped after {trace.stopped_at}: not implemented yet: {', '.join(skipped)}")
+    except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
+        _fail(e, debug)
+
+
+@app.command()
+def stage(name: str = typer.Argument(..., help="the stage to run"),
+          scenario: Path = typer.Argument(..., help="scenario YAML file"), data: Path = DATA,
+          version: Optional[list[str]] = typer.Option(None, "--version", help="pin an input: ARTIFACT=VERSION"),
+          set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
+    """Run one stage alone on stored inputs (those of the latest run, or pinned ones)."""
+    try:
+        from tasks import STAGES
+
+        if name not in STAGES:
+            raise InputError(f"unknown stage {name!r}; stages: {', '.join(STAGES)}")
+        spec = _spec(scenario, data, set_)
+        pins: dict[str, str | None] = {}
+        for item in version or []:
+            art, sep, v = item.partition("=")
+            if not sep or art not in STAGES[name].inputs:
+                raise InputError(f"--version {item}: expected INPUT=VERSION with INPUT one of "
+                                 f"{', '.join(STAGES[name].inputs) or '(none)'}")
+            pins[art] = v
+        from flows.run import stage as stage_flow
+
+        trace = stage_flow(spec, name, pins)
+        out.print(_stage_table(trace, f"knoxel stage {name}  (data: {data})"))
+    except (KnoxelError, Exception) as e:  # noqa: BLE001
+        _fail(e, debug)
+
+
+@app.command()
+def versions(artifact: str = typer.Argument(..., help="artifact name (see `knoxel artifacts`)"),
+             data: Path = DATA, debug: bool = DEBUG) -> None:
+    """One line per version of ARTIFACT: version, stage, rows, created."""
+    try:
+        from knoxel.store import ArtifactRef, Store
+
+        store = Store(data)
+        store.catalog[artifact]
+        vs = store.versions(artifact)
+        if not vs:
+            raise InputError(f"no version of {artifact!r} in {Path(data).resolve()}")
+        for v in vs:
+            m = store.manifest(ArtifactRef(name=artifact, version=v))
+            rows = "" if m.get("rows") is None else f"{m['rows']} rows"
+            print(f"{v}  {m.get('stage', '')}  {rows}  params={_short(m.get('params'))}")
+    except (KnoxelError, Exception) as e:  # noqa: BLE001
+        _fail(e, debug)
+
+
+def _short(params: Any) -> str:
+    return json.dumps(params, sort_keys=True)[:60] + ("…" if len(json.dumps(params)) > 60 else "")
+
+
+@app.command()
+def show(artifact: str = typer.Argument(..., help="artifact name, or `concepts` / `outcome`"),
+         data: Path = DATA, version: Optional[str] = typer.Option(None, "--version", help="a version (default: the latest run's)"),
+         as_json: bool = typer.Option(False, "--json", help="JSON records instead of a table"),
+         limit: int = typer.Option(40, "--limit", help="table rows to print (JSON prints all)"),
+         debug: bool = DEBUG) -> None:
+    """Print an artifact: a readable table, or JSON records with --json."""
+    try:
+        from knoxel.store import Store
+        from knoxel import views
+
+        store = Store(data)
+        ref = store.current(artifact, version)
+        if artifact == "concepts":
+            payload = views.concepts(store, ref)
+        elif artifact == "outcome":
+            payload = views.outcome(store, ref)
+        else:
+            payload = views.generic(store, ref)
+        if as_json:
+            print(json.dumps(payload.records, indent=2, default=str))
+        else:
+            payload.print(out, limit=limit)
+    except (KnoxelError, Exception) as e:  # noqa: BLE001
+        _fail(e, debug)
+
+
+@app.command()
+def artifacts() -> None:
+    """The artifacts of the catalog: name, stage, format, what it is."""
+    from knoxel.store import Catalog
+
+    t = Table()
+    for c in ("artifact", "stage", "format", "description"):
+        t.add_column(c)
+    for e in Catalog():
+        t.add_row(e.name + (" (evaluation only)" if e.evaluation_only else ""), e.stage, e.kedro["type"], e.description)
+    out.print(t)
+
+
+@app.command()
+def params() -> None:
+    """Every parameter with its default and meaning (override with --set SECTION.NAME=VALUE)."""
+    from knoxel.config import describe
+
+    t = Table()
+    for c in ("parameter", "default", "meaning"):
+        t.add_column(c)
+    for section, name, default, desc in describe():
+        t.add_row(f"{section}.{name}", repr(default), desc)
+    out.print(t)
+
+
+@app.command()
+def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), data: Path = DATA,
+         set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
+    """Run each scenario end to end into DATA/<scenario name> and print a summary per scenario."""
+    from knoxel import views
+
+    failed = False
+    for scenario in scenarios:
+        try:
+            spec = _spec(scenario, data, set_)
+            target = Path(data) / spec.scenario.name
+            spec = spec.model_copy(update={"data_dir": str(target)})
+            from flows.run import run as run_flow
+
+            started = time.time()
+            trace = run_flow(spec)
+            out.print(_stage_table(trace, f"{scenario}  (data: {target}, {time.time() - started:.0f} s)"))
+            views.summary(spec.store, trace).print(out)
+        except (KnoxelError, Exception) as e:  # noqa: BLE001
+            failed = True
+            if debug:
+                raise
+            err.print(f"knoxel: {scenario}: {e.line() if isinstance(e, KnoxelError) else e}", markup=False)
+    if failed:
+        raise typer.Exit(1)
+
+
+def main() -> None:  # pragma: no cover - console entry
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(app())

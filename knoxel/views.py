@@ -1,0 +1,119 @@
+"""How artifacts read to a person (tables) and to a program (JSON records).
+
+The forms of `knoxel show concepts --json` and `knoxel show outcome --json` are a contract
+(SCENARIOS.md, "What a run must show").
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import pandas as pd
+from rich.console import Console
+from rich.table import Table
+
+from knoxel.store import ArtifactRef, Store
+
+
+@dataclass
+class View:
+    title: str
+    records: Any
+    columns: list[str] = field(default_factory=list)
+    note: str = ""
+
+    def print(self, console: Console, limit: int = 40) -> None:
+        if isinstance(self.records, dict):
+            t = Table(title=self.title, title_justify="left", show_header=False)
+            for k, v in self.records.items():
+                t.add_row(str(k), json.dumps(v, default=str) if isinstance(v, (dict, list)) else str(v))
+            console.print(t)
+        else:
+            t = Table(title=self.title, title_justify="left")
+            cols = self.columns or (list(self.records[0]) if self.records else [])
+            for c in cols:
+                t.add_column(c)
+            for rec in self.records[:limit]:
+                t.add_row(*[_cell(rec.get(c)) for c in cols])
+            console.print(t)
+            if len(self.records) > limit:
+                console.print(f"… {len(self.records) - limit} more rows (--limit N, or --json for all)")
+        if self.note:
+            console.print(self.note)
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (dict, list)):
+        return json.dumps(v, default=str)
+    return "" if v is None else str(v)
+
+
+def _records(df: pd.DataFrame) -> list[dict[str, Any]]:
+    return json.loads(df.to_json(orient="records", date_format="iso"))
+
+
+def generic(store: Store, ref: ArtifactRef) -> View:
+    entry = store.catalog[ref.name]
+    data = store.load(ref)
+    title = f"{ref}  ({entry.description})"
+    if isinstance(data, pd.DataFrame):
+        return View(title, _records(data), list(data.columns), note=f"{len(data)} rows")
+    if isinstance(data, dict):
+        return View(title, data)
+    if isinstance(data, str):
+        return View(title, {"text": data})
+    return View(title, {"file": str(store.file(ref))})
+
+
+def formulas_for(store: Store, concepts: ArtifactRef) -> dict[int, str]:
+    """Formula (F3/F4) per concept id, from the newest goals made from this concepts version."""
+    if "goals" not in store.catalog.entries:
+        return {}
+    for v in reversed(store.versions("goals")):
+        g = ArtifactRef(name="goals", version=v)
+        if store.manifest(g).get("inputs", {}).get("concepts") == concepts.version:
+            df = store.load(g)
+            return {int(r.concept_id): r.formula for r in df.itertuples()}
+    return {}
+
+
+def concepts(store: Store, ref: ArtifactRef) -> View:
+    df = store.load(ref)
+    formulas = formulas_for(store, ref)
+    recs = [
+        {
+            "concept_id": int(r.concept_id),
+            "source": json.loads(r.source),
+            "target": json.loads(r.target),
+            "relation": r.relation,
+            "formula": formulas.get(int(r.concept_id)),
+            "words": r.words,
+        }
+        for r in df.itertuples()
+    ]
+    return View(f"{ref}  learned concepts", recs, ["concept_id", "words", "relation", "source", "target", "formula"])
+
+
+def outcome(store: Store, ref: ArtifactRef) -> View:
+    return View(f"{ref}  outcome of the reproduction", store.load(ref))
+
+
+def summary(store: Store, trace) -> View:
+    """The per-scenario summary `knoxel demo` prints: concepts, formula, plan, goal."""
+    recs: list[dict[str, Any]] = []
+    if "concepts" in trace.refs:
+        for c in concepts(store, trace.refs["concepts"]).records:
+            recs.append({"concept": c["words"], "formula": c["formula"] or "-"})
+    result = {}
+    if "outcome" in trace.refs:
+        result = store.load(trace.refs["outcome"])
+    note = ""
+    if result:
+        note = (f"plan: {result.get('plan_length')} steps, cost {result.get('plan_cost')} ({result.get('planner')});  "
+                f"goal satisfied: perceived {result.get('goal_satisfied')}, true {result.get('goal_satisfied_truth')};  "
+                f"relations {result.get('relations')}")
+    return View("summary", recs, ["concept", "formula"], note=note)

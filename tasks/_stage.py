@@ -1,0 +1,203 @@
+"""What every stage has in common: its declaration, its cache key, and its Prefect task.
+
+A stage is declared once (``Stage``): the artifacts it reads, the parameters it depends on,
+the modules whose code it runs, and a function ``run(ctx) -> {artifact: data}``. From that
+declaration ``prefect_task`` makes one typed Prefect task that
+
+- takes a ``RunSpec`` and the ``ArtifactRef``s of its inputs (never DataFrames),
+- keys its cache on input versions + parameters + code version (+ the data dir),
+- loads inputs through the store, calls the pure code, commits the outputs atomically,
+- returns the ``ArtifactRef``s of its outputs.
+
+The store is the source of truth for caching: Prefect reports a stage as Cached only when
+the versions it would return are still in the data dir, and a stage whose outputs are in the
+data dir is never run again, even if Prefect's own cache was wiped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import inspect
+import json
+import time
+import uuid
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Callable
+
+from pydantic import BaseModel, ConfigDict
+
+from knoxel.config import Config, load_config
+from knoxel.errors import InputError, KnoxelError
+from knoxel.scenario import Scenario, load_scenario
+from knoxel.store import ArtifactRef, Store
+
+
+class RunSpec(BaseModel):
+    """What a run is about: the scenario file, the data dir and parameter overrides."""
+
+    model_config = ConfigDict(frozen=True)
+    scenario_path: str
+    data_dir: str
+    overrides: dict[str, Any] = {}
+
+    @cached_property
+    def scenario(self) -> Scenario:
+        return load_scenario(self.scenario_path)
+
+    @cached_property
+    def config(self) -> Config:
+        return load_config(self.overrides)
+
+    @cached_property
+    def store(self) -> Store:
+        return Store(self.data_dir)
+
+
+@dataclass
+class StageContext:
+    """What a stage's ``run`` sees: its parameters and its inputs, loaded on demand.
+
+    Only stages declared ``reads_scenario`` (the demonstrator, the simulator, evaluation)
+    get the scenario; only ``reads_truth`` stages may load evaluation-only artifacts. The
+    learner's stages see artifacts and parameters, nothing else.
+    """
+
+    stage: "Stage"
+    spec: RunSpec
+    params: dict[str, Any]
+    inputs: dict[str, ArtifactRef]
+
+    def load(self, name: str) -> Any:
+        if name not in self.inputs:
+            raise KeyError(f"stage {self.stage.name} did not declare input {name!r}")
+        return self.spec.store.load(self.inputs[name])
+
+    @property
+    def scenario(self) -> Scenario:
+        if not self.stage.reads_scenario:
+            raise PermissionError(f"stage {self.stage.name} may not read the scenario")
+        return self.spec.scenario
+
+    @property
+    def config(self) -> Config:
+        return self.spec.config
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of the pipeline, declared once."""
+
+    name: str
+    inputs: tuple[str, ...]
+    params: Callable[[RunSpec], dict[str, Any]]
+    run: Callable[[StageContext], dict[str, Any]]
+    code: tuple[str, ...] = ()  # modules whose source is part of the code version
+    reads_scenario: bool = False
+    reads_truth: bool = False
+    description: str = ""
+    _code_version: list = field(default_factory=list, compare=False, repr=False)
+
+    @property
+    def outputs(self) -> list[str]:
+        from knoxel.store import Catalog
+
+        return Catalog().written_by(self.name)
+
+    def code_version(self) -> str:
+        """A hash of the stage module's source and of the core modules it declares."""
+        if not self._code_version:
+            h = hashlib.sha256()
+            for mod_name in (self.run.__module__, *self.code):
+                mod = importlib.import_module(mod_name)
+                h.update(Path(inspect.getfile(mod)).read_bytes())
+            self._code_version.append(h.hexdigest()[:16])
+        return self._code_version[0]
+
+    def cache_key(self, spec: RunSpec, inputs: dict[str, ArtifactRef], params: dict[str, Any]) -> str:
+        blob = json.dumps(
+            {
+                "stage": self.name,
+                "inputs": {k: v.version for k, v in sorted(inputs.items())},
+                "params": params,
+                "code": self.code_version(),
+            },
+            sort_keys=True,
+            default=str,
+        )
+        return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+
+class StageResult(BaseModel):
+    """What a flow reports per stage: how it ended, what it wrote, how long it took."""
+
+    stage: str
+    state: str  # Completed | Cached | Failed | Skipped
+    outputs: dict[str, ArtifactRef] = {}
+    seconds: float = 0.0
+    message: str = ""
+
+
+def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -> tuple[dict[str, ArtifactRef], bool]:
+    """Run a stage (or find its earlier run); returns its output refs and whether it ran."""
+    missing = set(stage.inputs) - set(inputs)
+    if missing:
+        raise InputError(f"stage {stage.name}: inputs not given: {sorted(missing)}")
+    params = stage.params(spec)
+    key = stage.cache_key(spec, inputs, params)
+    store = spec.store
+    found = store.find_run(stage.name, key)
+    if found is not None:
+        return found, False
+    ctx = StageContext(stage=stage, spec=spec, params=params, inputs=dict(inputs))
+    for name in stage.inputs:
+        if store.catalog[name].evaluation_only and not stage.reads_truth:
+            raise PermissionError(f"stage {stage.name} may not read evaluation-only {name}")
+    started = time.time()
+    outputs = stage.run(ctx)
+    manifest = {
+        "inputs": {k: v.version for k, v in inputs.items()},
+        "params": params,
+        "code_version": stage.code_version(),
+        "cache_key": key,
+        "seconds": round(time.time() - started, 3),
+        "scenario": spec.scenario_path,
+    }
+    return store.commit(stage.name, outputs, manifest), True
+
+
+def prefect_task(stage: Stage):
+    """The Prefect task of a stage (see the module docstring)."""
+    from prefect import task
+    from prefect.states import Completed
+
+    def cache_key_fn(_ctx, parameters: dict[str, Any]) -> str | None:
+        spec: RunSpec = parameters["spec"]
+        inputs: dict[str, ArtifactRef] = parameters["inputs"]
+        try:
+            key = stage.cache_key(spec, inputs, stage.params(spec))
+        except KnoxelError:
+            return None
+        scoped = hashlib.sha256(f"{Path(spec.data_dir).resolve()}|{key}".encode()).hexdigest()
+        # Only a run whose versions are still in the data dir may be served from Prefect's cache.
+        if spec.store.find_run(stage.name, key) is None:
+            return f"{stage.name}-{scoped}-{uuid.uuid4().hex}"
+        return f"{stage.name}-{scoped}"
+
+    def body(spec: RunSpec, inputs: dict[str, ArtifactRef]) -> dict[str, ArtifactRef]:
+        refs, ran = execute_stage(stage, spec, inputs)
+        if not ran:
+            return Completed(data=refs, name="Cached", message="outputs already in the data dir")
+        return refs
+
+    body.__name__ = stage.name
+    body.__doc__ = stage.description
+    return task(
+        body,
+        name=stage.name,
+        cache_key_fn=cache_key_fn,
+        persist_result=True,
+        retries=0,
+    )

@@ -1,0 +1,35 @@
+"""Stage `scene`: the learning robot's first look at the new situation (reproduction)."""
+
+from knoxel.scenario import scenario_fingerprint
+from tasks._stage import RunSpec, Stage, StageContext
+
+
+def params(spec: RunSpec) -> dict:
+    s = scenario_fingerprint(spec.scenario)
+    reproduction = {k: v for k, v in s["reproduction"].items() if k != "expect"}
+    return {
+        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
+        "sim": spec.config.section_dict("sim"), "n_frames": spec.config.execution.n_frames,
+    }
+
+
+def run(ctx: StageContext) -> dict:
+    # The simulator builds the world from the scenario; the stage passes on only what the
+    # robot's camera and its object knowledge give.
+    from knoxel.sim import build_reproduction, derive_seed, perceive_scene
+
+    p = ctx.params
+    world = build_reproduction(ctx.scenario, ctx.config.sim)
+    try:
+        scene = perceive_scene(world, p["vision"]["sigma"], derive_seed(p["seed"], "scene"),
+                               n_frames=p["n_frames"], fps=p["vision"]["fps"])
+    finally:
+        world.close()
+    return {"scene": scene}
+
+
+STAGE = Stage(
+    name="scene", inputs=(), params=params, run=run, reads_scenario=True,
+    code=("knoxel.sim.reproduction", "knoxel.sim.world", "knoxel.sim.camera"),
+    description="the learning robot perceives the reproduction scene",
+)

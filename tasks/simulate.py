@@ -1,0 +1,27 @@
+"""Stage `simulate`: the demonstrating robot acts out the scenario's demonstrations in pybullet."""
+
+from knoxel.scenario import scenario_fingerprint
+from tasks._stage import RunSpec, Stage, StageContext
+
+
+def params(spec: RunSpec) -> dict:
+    s = scenario_fingerprint(spec.scenario)
+    # The learner's later stages do not depend on the reproduction or the expect block.
+    return {
+        "desks": s["desks"], "demonstrations": s["demonstrations"], "seed": s["seed"],
+        "fps": s["vision"]["fps"], "sim": spec.config.section_dict("sim"),
+    }
+
+
+def run(ctx: StageContext) -> dict:
+    from knoxel.sim.demonstrate import simulate_demonstrations
+
+    record = simulate_demonstrations(ctx.scenario, ctx.config.sim)
+    return {"true_poses": record.true_poses, "objects": record.objects, "demo_steps": record.demo_steps}
+
+
+STAGE = Stage(
+    name="simulate", inputs=(), params=params, run=run, reads_scenario=True,
+    code=("knoxel.sim.demonstrate", "knoxel.sim.world", "knoxel.sim.robot", "knoxel.sim.params"),
+    description="pybullet: the demonstrating robot carries out every demonstration step",
+)
