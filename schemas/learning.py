@@ -16,11 +16,13 @@ class Projections(Table):
     evaluated: Series[bool] = col("clustered (true) or pruned because it cannot yield a cluster (false)")
     n_clusters: Series[int] = col("clusters found that hold at least min_events key events", ge=0)
     seconds: Series[float] = col("wall time spent on this projection (s)", ge=0)
-    chosen: Series[bool] = col("this projection's clusters are the learning result")
+    chosen: Series[bool] = col("the search stopped at this projection's level and it yields a cluster that passes "
+                               "its relation prototype (or an absolute-position cluster); clusters.kept says "
+                               "which of its clusters become concepts")
 
 
 class Memberships(Table):
-    """Which knoxels form each cluster found under a chosen projection."""
+    """Which knoxels form each cluster found at the level where the search stopped."""
 
     cluster_id: Series[int] = col("cluster id", ge=0)
     projection_id: Series[int] = col("the projection it was found under", ge=0)

@@ -531,7 +531,9 @@ class Robot:
             ps = w.pose(obj)
             offset = self.tcp() - np.array([ps.x, ps.y, ps.z])
             release = np.array([goal_xy[0], goal_xy[1], goal_z + pr.release_gap]) + offset
-            self._hand_line(release, pr.carry_speed * 0.5)
+            # Set down at carry speed: a slow descent (< 0.07 m/s) would read as rest to the
+            # camera, and the key frame would catch the object still hovering.
+            self._hand_line(release, pr.carry_speed)
             self._hold_still(0.1)
         t_release = self._release()
         self._watch = [_Settle(obj)]

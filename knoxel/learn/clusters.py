@@ -1,0 +1,128 @@
+"""Cluster knoxels and relation prototype membership (paper sections 4.7-4.8).
+
+The *cluster knoxel* of a cluster is the mean of its members over the relation dimensions,
+with the kept property constants of the projection it was found under (null for dropped
+ones; by construction every member has the same constant on a kept property).
+
+Prototype membership: a cluster found under a projection with relation domain ``on`` or
+``in`` is checked against that domain's prototype (``knoxel.relations.ON`` / ``IN``, a
+hyper-ellipsoid in its own context); a cluster that is no member is dropped (``kept =
+false``), e.g. the red-over-green cluster of a traffic-light tower. The cluster is checked
+only against the prototype of the domain it was found in: the projection chose that domain,
+and the ``on`` and ``in`` regions are disjoint anyway (resting *on* means no z overlap,
+resting *in* means a deep one). A cluster of the ``at`` domain (target = the workdesk
+origin) is always kept as an absolute-position concept (section 4.8).
+
+Redundancy among the prototype members of the stopping level (``drop_redundant``): a level
+can hold clusters of several projections that explain the same key events, e.g. in the
+traffic-light demo "cube on cube" (src shape, tgt shape) covers the two stacking events of the
+all-cube demonstration, which "yellow on green" and "red on yellow" (src colour, tgt colour)
+already explain together with the other demonstration's. A concept is kept only if it
+explains some key event (knoxel) that no other kept concept explains: repeatedly, among the
+prototype members all of whose knoxels are also members of another remaining one, the
+weakest is dropped (fewest distinct demonstrations, then fewest key frames, then fewest
+knoxels, then the later projection in search order), until every remaining one explains a
+knoxel of its own. The same rule removes duplicates (two projections of one level that
+yield the same member set keep only the earlier one). Dropped redundant clusters keep their
+``relation`` and ``prototype_distance``; ``kept`` is false.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from knoxel.relations import PROTOTYPES
+from schemas.knoxels import PROPERTIES, RELATION_DIMENSIONS
+from schemas.learning import Clusters, Memberships, Projections
+
+
+def cluster_mean(ids: np.ndarray, rel: np.ndarray, knoxel_ids: Sequence[int]) -> dict[str, float]:
+    """Mean of the relation dimensions of the knoxels with these ids (the cluster knoxel).
+
+    ``ids``: all knoxel ids, sorted ascending, shape (m,); ``rel``: their relation
+    dimensions (``RELATION_DIMENSIONS`` order), shape (m, 7).
+    """
+    mean = rel[np.searchsorted(ids, np.asarray(knoxel_ids, dtype=np.int64))].mean(axis=0)
+    return {d: float(v) for d, v in zip(RELATION_DIMENSIONS, mean)}
+
+
+def relation_membership(domain: str, mean: Mapping[str, float]) -> tuple[str | None, float | None]:
+    """(relation, distance in radii) of a cluster knoxel found in ``domain``.
+
+    ``at``: always ('at', None). ``on``/``in``: the distance to the domain's prototype in
+    its context, divided by the radius; the relation is the prototype's name when that is
+    <= 1, else None (the distance is reported either way).
+    """
+    if domain == "at":
+        return "at", None
+    proto = PROTOTYPES[domain]
+    point = np.array([mean[d] for d in proto.domain.dims])
+    dist = float(proto.distance(point)) / proto.radius
+    return (proto.name if dist <= 1.0 else None), dist
+
+
+def drop_redundant(members: Mapping[int, frozenset[int]], strength: Mapping[int, tuple]) -> set[int]:
+    """The clusters kept by the irredundancy rule (module docstring).
+
+    ``members``: cluster id -> member knoxel ids of the candidates (prototype members);
+    ``strength``: cluster id -> a sort key, smallest = weakest (dropped first among the
+    redundant ones). Returns the ids of the clusters that remain.
+    """
+    remaining = set(members)
+    while True:
+        count: dict[int, int] = {}
+        for c in remaining:
+            for k in members[c]:
+                count[k] = count.get(k, 0) + 1
+        redundant = [c for c in remaining if all(count[k] >= 2 for k in members[c])]
+        if not redundant:
+            return remaining
+        remaining.remove(min(redundant, key=lambda c: strength[c]))
+
+
+def cluster_tables(knoxels: pd.DataFrame, search) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """(Clusters, Memberships, Projections with ``chosen`` set) from a ``SearchResult``.
+
+    Every cluster found at the stopping level is listed (kept or not); a projection is
+    chosen when at least one of its clusters is kept.
+    """
+    knoxels = knoxels.sort_values("knoxel_id", kind="stable").reset_index(drop=True)
+    kx = knoxels.set_index("knoxel_id", drop=False)
+    ids = knoxels["knoxel_id"].to_numpy(dtype=np.int64)
+    rel = knoxels[RELATION_DIMENSIONS].to_numpy(dtype=float)
+    rows, member_rows = [], []
+    members, strength = {}, {}
+    for cid, fc in enumerate(search.clusters):
+        proj = search.by_id[fc.projection_id]
+        sub = kx.loc[list(fc.knoxel_ids)]
+        mean = cluster_mean(ids, rel, fc.knoxel_ids)
+        relation, dist = relation_membership(fc.domain, mean)
+        first = sub.iloc[0]
+        row = {"cluster_id": cid, "projection_id": fc.projection_id, "n_knoxels": len(sub), "n_events": fc.n_events}
+        for side, kept_props in (("src", proj.src), ("tgt", proj.tgt)):
+            for p in PROPERTIES:
+                row[f"{side}_{p}"] = str(first[f"{side}_{p}"]) if p in kept_props else None
+        row["target_kind"] = "origin" if fc.domain == "at" else "object"
+        row.update(mean)
+        row.update({"relation": relation, "prototype_distance": dist, "kept": False})
+        rows.append(row)
+        member_rows.extend({"cluster_id": cid, "projection_id": fc.projection_id, "knoxel_id": k} for k in fc.knoxel_ids)
+        if relation is not None:
+            members[cid] = frozenset(fc.knoxel_ids)
+            strength[cid] = (int(sub["demo"].nunique()), fc.n_events, len(sub), -fc.projection_id, -cid)
+    kept = drop_redundant(members, strength)
+    for row in rows:
+        row["kept"] = row["cluster_id"] in kept
+    clusters = pd.DataFrame(rows, columns=list(Clusters.to_schema().columns))
+    for c in [f"{s}_{p}" for s in ("src", "tgt") for p in PROPERTIES] + ["relation"]:
+        clusters[c] = clusters[c].astype(object)
+    clusters["prototype_distance"] = clusters["prototype_distance"].astype(float)
+    clusters["kept"] = clusters["kept"].astype(bool)
+    memberships = pd.DataFrame(member_rows, columns=list(Memberships.to_schema().columns))
+    projections = search.projections.copy()
+    chosen_ids = {r["projection_id"] for r in rows if r["kept"]}
+    projections["chosen"] = projections["projection_id"].isin(chosen_ids)
+    return Clusters.validate(clusters), Memberships.validate(memberships), Projections.validate(projections)

@@ -1,0 +1,345 @@
+"""Projection search over the knoxel table (paper section 4.7).
+
+A *projection* keeps a subset of the source property dimensions, a subset of the target
+property dimensions and one *relation domain* (``on``: dx, dy, gap_z; ``in``: ix, iy, iz;
+``at``: dx, dy, dz to the workdesk origin), the domain a relation prototype is defined on
+(DESIGN.md, "Which spatial dimensions a projection keeps": experiment 2's concept is found
+with the intersections kept and the relative positions dropped).
+
+Which knoxels take part in which domain: knoxels whose target is the workdesk origin take
+part only in ``at``, knoxels with an object target only in ``on`` and ``in``. The origin is a
+point without extent, so under the intersection domain every origin knoxel looks alike
+(its overlap fractions are all 0) and would form one big meaningless cluster; and the ``on``
+gap to a point is just the height of the source's bottom. Conversely the absolute ``at``
+position of a source relative to another *object* is what ``on`` already measures.
+For ``at`` the target properties are the origin's (``ORIGIN`` in every column), identical in
+every origin knoxel, so keeping or dropping them cannot change a clustering: only the 8
+source subsets are enumerated, with the target properties kept (level = source dims dropped).
+For ``on`` and ``in`` all 2^(2n) = 64 subsets are enumerated.
+
+Order: from concrete to general, by *level* = the number of property dimensions dropped
+(0 = identity projection); within a level, projections keeping more source properties first,
+then by domain (on, in, at), then by the kept subsets. The search evaluates a whole level at
+a time and stops at the most concrete level where at least one cluster survives the relation
+prototype check of section 4.8 (or is an ``at`` cluster, which is always kept). Junk clusters
+(e.g. all-zero intersections between unrelated objects, the red-over-green pair of a
+traffic-light tower) appear at many levels; stopping at them would stop on noise, and the
+paper itself filters found clusters by the relation prototypes before they become concepts.
+All clusters of that level (every projection, every domain) are the search result; which of
+them become concepts is decided in ``knoxel.learn.clusters``.
+
+Clustering under a projection: agglomerative (scipy ``linkage``/``fcluster``, criterion
+``distance`` at ``LearnParams.distance_threshold``) in the weighted space: the relation
+dimensions weighted by the domain's context (``knoxel.relations.CONTEXTS``), every kept
+discrete property dimension contributing ``discrete_weight * mismatch`` (0/1) to the squared
+distance. ``sqrt(discrete_weight) > distance_threshold`` (checked by ``LearnParams``), so two
+knoxels with different constants on a kept property are farther apart than the cut: they
+never share a cluster, for any allowed linkage, since the first merge across constants would
+have to happen at a distance of at least sqrt(discrete_weight).
+
+Pruning (``search_projections``), exact with respect to ``exhaustive_search``:
+- a cluster lies inside one *group* of knoxels that agree on every kept property, so a group
+  spanning fewer than ``min_events`` key frames cannot hold a cluster and is not clustered;
+  a projection none of whose groups spans ``min_events`` key frames is pruned
+  (``evaluated = false``);
+- cross-group pairs are never merged below the cut (above), so clustering the whole masked
+  matrix equals clustering each group on its own, on its relation-domain distances only;
+- a group's clustering depends only on its member set (the relation-domain distance of a
+  pair is the same under every projection of that domain), so it is computed once per
+  (domain, member set) and reused by every projection producing that same group (e.g. when
+  a target's colour is redundant with its class).
+The cost is then the sum of squared group sizes over distinct groups, instead of
+2^(2n) full clusterings of all m knoxels.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from itertools import combinations
+from typing import Callable, Iterable
+
+import numpy as np
+import pandas as pd
+from scipy.cluster.hierarchy import fcluster, linkage
+from scipy.spatial.distance import pdist
+
+from knoxel.learn.clusters import cluster_mean, relation_membership
+from knoxel.learn.params import LearnParams
+from knoxel.relations import CONTEXTS, RELATION_DOMAINS
+from schemas.knoxels import ORIGIN, PROPERTIES, RELATION_DIMENSIONS
+from schemas.learning import Projections
+
+DOMAIN_ORDER = ("on", "in", "at")
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Kept source/target property dimensions (in ``PROPERTIES`` order) and a relation domain."""
+
+    projection_id: int
+    domain: str
+    src: tuple[str, ...]
+    tgt: tuple[str, ...]
+
+    @property
+    def level(self) -> int:
+        """Number of property dimensions dropped (0 = identity projection)."""
+        return 2 * len(PROPERTIES) - len(self.src) - len(self.tgt)
+
+    @property
+    def columns(self) -> list[str]:
+        """The knoxel table's columns of the kept property dimensions."""
+        return [f"src_{p}" for p in self.src] + [f"tgt_{p}" for p in self.tgt]
+
+    def describe(self) -> str:
+        return f"[{self.domain}] src({', '.join(self.src) or '-'}) tgt({', '.join(self.tgt) or '-'})"
+
+
+@dataclass(frozen=True)
+class FoundCluster:
+    """A cluster found under a projection: the knoxel ids of its members (sorted)."""
+
+    projection_id: int
+    domain: str
+    knoxel_ids: tuple[int, ...]
+    n_events: int
+
+
+@dataclass
+class SearchResult:
+    """What the search considered and found.
+
+    ``projections``: the ``Projections`` table of every projection considered (``chosen`` is
+    still false everywhere; ``knoxel.learn.clusters`` sets it). ``clusters``: every cluster
+    found at the stopping level (empty when no level has a surviving cluster). ``level``:
+    the stopping level, or None. ``n_clusterings``: linkage computations performed;
+    ``n_pairs``: the pairwise distances those linkages ran over (their work).
+    """
+
+    projections: pd.DataFrame
+    clusters: list[FoundCluster]
+    level: int | None
+    n_clusterings: int
+    n_pairs: int
+    by_id: dict[int, Projection] = field(default_factory=dict)
+
+
+def _subsets(props: Iterable[str]) -> list[tuple[str, ...]]:
+    props = list(props)
+    return [c for k in range(len(props), -1, -1) for c in combinations(props, k)]
+
+
+def enumerate_projections() -> list[Projection]:
+    """All projections in search order (from concrete to general), ids = position."""
+    items = []
+    for dom in DOMAIN_ORDER:
+        for src in _subsets(PROPERTIES):
+            tgt_choices = [tuple(PROPERTIES)] if dom == "at" else _subsets(PROPERTIES)
+            for tgt in tgt_choices:
+                items.append((dom, src, tgt))
+    order = {p: i for i, p in enumerate(PROPERTIES)}
+
+    def key(item):
+        dom, src, tgt = item
+        level = 2 * len(PROPERTIES) - len(src) - len(tgt)
+        return (level, -len(src), DOMAIN_ORDER.index(dom),
+                [order[p] for p in src], [order[p] for p in tgt])
+
+    items.sort(key=key)
+    return [Projection(i, dom, src, tgt) for i, (dom, src, tgt) in enumerate(items)]
+
+
+class _Domain:
+    """The knoxels taking part in one relation domain, as arrays."""
+
+    def __init__(self, knoxels: pd.DataFrame, domain: str):
+        kind = knoxels["target_kind"].to_numpy()
+        mask = kind == ORIGIN if domain == "at" else kind != ORIGIN
+        sub = knoxels.loc[mask]
+        self.name = domain
+        self.ids = sub["knoxel_id"].to_numpy(dtype=np.int64)
+        dims = RELATION_DOMAINS[domain].dims
+        context = CONTEXTS[domain]
+        if context.domain.periods:
+            raise ValueError(f"relation domain {domain} has circular dimensions; pdist cannot measure them")
+        # Scaling by sqrt(w) turns eq. (1) into a plain Euclidean distance.
+        self.x = sub[list(dims)].to_numpy(dtype=float) * np.sqrt(context.vector())
+        self.codes = {c: pd.factorize(sub[c].astype(str))[0].astype(np.int64)
+                      for c in [f"src_{p}" for p in PROPERTIES] + [f"tgt_{p}" for p in PROPERTIES]}
+        self.events = pd.factorize(pd.MultiIndex.from_arrays([sub["demo"].to_numpy(), sub["keyframe"].to_numpy()]))[0]
+        self.n_events_total = int(self.events.max()) + 1 if len(self.events) else 0
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def groups(self, columns: list[str]) -> np.ndarray:
+        """Group index per knoxel: knoxels agreeing on all ``columns`` share it."""
+        if not columns:
+            return np.zeros(len(self), dtype=np.int64)
+        key = np.zeros(len(self), dtype=np.int64)
+        for c in columns:  # combine column by column, re-coding to 0..k-1 (no int64 overflow)
+            key = np.unique(key * (len(self) + 1) + self.codes[c], return_inverse=True)[1].reshape(-1)
+        return key
+
+    def n_events(self, rows: np.ndarray) -> int:
+        return int(np.unique(self.events[rows]).size)
+
+
+def _distances(x: np.ndarray, mismatch_sq: np.ndarray | None = None) -> np.ndarray:
+    """Condensed distances: sqrt(relation part + discrete part); one code path for both searches."""
+    d2 = pdist(x, "sqeuclidean")
+    if mismatch_sq is not None:
+        d2 = d2 + mismatch_sq
+    else:
+        d2 = d2 + 0.0
+    return np.sqrt(d2)
+
+
+def _flat_clusters(dist: np.ndarray, n: int, params: LearnParams) -> np.ndarray:
+    """Flat cluster labels of n points from their condensed distances (cut at the threshold)."""
+    if n == 1:
+        return np.ones(1, dtype=np.int64)
+    if n == 2:  # every linkage merges two points at their distance
+        return np.array([1, 1 if dist[0] <= params.distance_threshold else 2], dtype=np.int64)
+    z = linkage(dist, method=params.linkage)
+    return fcluster(z, t=params.distance_threshold, criterion="distance")
+
+
+def _qualifying(dom: _Domain, rows: np.ndarray, labels: np.ndarray, params: LearnParams) -> list[tuple[tuple[int, ...], int]]:
+    """Clusters (sorted knoxel ids, n_events) among ``rows`` spanning >= min_events key frames."""
+    labels = np.asarray(labels, dtype=np.int64)
+    events = dom.events[rows]
+    # distinct key frames per label: unique (label, event) pairs, counted per label
+    span = dom.n_events_total + 1
+    pairs = np.unique(labels * span + events)
+    lab_of_pair, counts = np.unique(pairs // span, return_counts=True)
+    out = []
+    for lab, ne in zip(lab_of_pair, counts):
+        if ne >= params.min_events:
+            out.append((tuple(sorted(int(i) for i in dom.ids[rows[labels == lab]])), int(ne)))
+    return out
+
+
+class _Evaluator:
+    """Evaluates one projection; returns (evaluated, clusters as (ids, n_events))."""
+
+    def __init__(self, domains: dict[str, _Domain], params: LearnParams):
+        self.domains, self.params = domains, params
+        self.n_clusterings = 0  # linkage computations
+        self.n_pairs = 0  # pairwise distances clustered over (the work of the linkages)
+
+    def __call__(self, proj: Projection) -> tuple[bool, list[tuple[tuple[int, ...], int]]]:
+        raise NotImplementedError
+
+
+class _PrunedEvaluator(_Evaluator):
+    def __init__(self, domains, params):
+        super().__init__(domains, params)
+        self._cache: dict[tuple[str, bytes], list[tuple[tuple[int, ...], int]]] = {}
+
+    def __call__(self, proj):
+        dom, p = self.domains[proj.domain], self.params
+        if len(dom) == 0 or dom.n_events_total < p.min_events:
+            return False, []
+        g = dom.groups(proj.columns)
+        n_groups = int(g.max()) + 1
+        # distinct key frames per group: unique (group, event) pairs counted per group
+        pairs = np.unique(g * (dom.n_events_total + 1) + dom.events)
+        ev_per_group = np.bincount(pairs // (dom.n_events_total + 1), minlength=n_groups)
+        live = np.flatnonzero(ev_per_group >= p.min_events)
+        if live.size == 0:
+            return False, []
+        order = np.argsort(g, kind="stable")
+        bounds = np.searchsorted(g[order], np.arange(n_groups + 1))
+        found = []
+        for gi in live:
+            rows = order[bounds[gi]:bounds[gi + 1]]  # ascending row order (stable sort)
+            key = (proj.domain, rows.tobytes())
+            hit = self._cache.get(key)
+            if hit is None:
+                if len(rows) > 1:
+                    self.n_clusterings += 1
+                    self.n_pairs += len(rows) * (len(rows) - 1) // 2
+                labels = _flat_clusters(_distances(dom.x[rows]), len(rows), p)
+                hit = _qualifying(dom, rows, labels, p)
+                self._cache[key] = hit
+            found.extend(hit)
+        return True, found
+
+
+class _ExhaustiveEvaluator(_Evaluator):
+    def __call__(self, proj):
+        dom, p = self.domains[proj.domain], self.params
+        n = len(dom)
+        if n == 0:
+            return True, []
+        if n == 1:
+            labels = np.ones(1, dtype=np.int64)
+        else:
+            mismatch = np.zeros(n * (n - 1) // 2)
+            for c in proj.columns:
+                # 'hamming' on one column is the 0/1 discrete mismatch of knoxel.space
+                mismatch += pdist(dom.codes[c].reshape(-1, 1).astype(float), "hamming")
+            self.n_clusterings += 1
+            self.n_pairs += n * (n - 1) // 2
+            labels = _flat_clusters(_distances(dom.x, p.discrete_weight * mismatch), n, p)
+        return True, _qualifying(dom, np.arange(n), labels, p)
+
+
+def _search(knoxels: pd.DataFrame, params: LearnParams, make: Callable[..., _Evaluator], stop: bool) -> SearchResult:
+    knoxels = knoxels.sort_values("knoxel_id", kind="stable").reset_index(drop=True)
+    domains = {d: _Domain(knoxels, d) for d in DOMAIN_ORDER}
+    evaluate = make(domains, params)
+    ids = knoxels["knoxel_id"].to_numpy(dtype=np.int64)
+    rel = knoxels[RELATION_DIMENSIONS].to_numpy(dtype=float)
+    projections = enumerate_projections()
+    rows, level_found, stop_level = [], [], None
+    all_found: list[FoundCluster] = []
+    for level in sorted({pr.level for pr in projections}):
+        level_found = []
+        for proj in (pr for pr in projections if pr.level == level):
+            t0 = time.perf_counter()
+            evaluated, found = evaluate(proj)
+            found = sorted(found)  # clusters of a projection ordered by their member ids
+            seconds = time.perf_counter() - t0
+            rows.append({
+                "projection_id": proj.projection_id, "level": proj.level,
+                "src_properties": ",".join(proj.src), "tgt_properties": ",".join(proj.tgt),
+                "relation_domain": proj.domain, "evaluated": evaluated, "n_clusters": len(found),
+                "seconds": seconds, "chosen": False,
+            })
+            level_found.extend(FoundCluster(proj.projection_id, proj.domain, ids, ne) for ids, ne in found)
+        if not stop:
+            all_found.extend(level_found)
+            continue
+        if any(_survives(ids, rel, c) for c in level_found):
+            stop_level = level
+            break
+    table = Projections.validate(pd.DataFrame(rows, columns=list(Projections.to_schema().columns)))
+    clusters = level_found if stop and stop_level is not None else (all_found if not stop else [])
+    return SearchResult(table, clusters, stop_level, evaluate.n_clusterings, evaluate.n_pairs,
+                        {pr.projection_id: pr for pr in projections})
+
+
+def _survives(ids: np.ndarray, rel: np.ndarray, cluster: FoundCluster) -> bool:
+    """The cluster knoxel is a member of its domain's relation prototype, or an ``at`` cluster."""
+    relation, _ = relation_membership(cluster.domain, cluster_mean(ids, rel, cluster.knoxel_ids))
+    return relation is not None
+
+
+def search_projections(knoxels: pd.DataFrame, params: LearnParams | None = None, *, stop: bool = True) -> SearchResult:
+    """Pruned projection search (see the module docstring).
+
+    ``knoxels``: a table valid under ``schemas.knoxels.Knoxels``. ``stop=False`` evaluates
+    every projection and returns all clusters found (for benchmarks).
+    """
+    return _search(knoxels, params or LearnParams(), _PrunedEvaluator, stop)
+
+
+def exhaustive_search(knoxels: pd.DataFrame, params: LearnParams | None = None, *, stop: bool = True) -> SearchResult:
+    """The naive search: every projection clusters all knoxels of its domain in the full
+    weighted space (relation dims + discrete mismatches), no pruning, no reuse. Same
+    projections, order and stopping rule as ``search_projections``; the reference it must
+    equal."""
+    return _search(knoxels, params or LearnParams(), _ExhaustiveEvaluator, stop)

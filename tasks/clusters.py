@@ -1,0 +1,20 @@
+"""Stage `clusters`: cluster knoxels checked against the relation prototypes (4.8)."""
+
+from tasks._stage import RunSpec, Stage, StageContext
+
+
+def params(spec: RunSpec) -> dict:
+    return {}
+
+
+def run(ctx: StageContext) -> dict:
+    from knoxel.learn.stages import clusters_table
+
+    return {"clusters": clusters_table(ctx.load("knoxels"), ctx.load("projections"), ctx.load("memberships"))}
+
+
+STAGE = Stage(
+    name="clusters", inputs=("knoxels", "projections", "memberships"), params=params, run=run,
+    code=("knoxel.learn.clusters", "knoxel.learn.stages", "knoxel.relations"),
+    description="cluster knoxels, prototype membership, kept clusters",
+)

@@ -1,0 +1,23 @@
+"""Stage `concepts`: ground kept clusters to symbols and words (4.9)."""
+
+from tasks._stage import RunSpec, Stage, StageContext
+
+
+def params(spec: RunSpec) -> dict:
+    return spec.config.section_dict("learn")
+
+
+def run(ctx: StageContext) -> dict:
+    from knoxel.figures.concepts import concept_figure
+    from knoxel.learn.grounding import ground_concepts
+
+    clusters = ctx.load("clusters")
+    figure = concept_figure(ctx.load("knoxels"), ctx.load("memberships"), clusters, ctx.load("projections"))
+    return {"concepts": ground_concepts(clusters, ctx.config.learn), "concept_plot": figure}
+
+
+STAGE = Stage(
+    name="concepts", inputs=("knoxels", "projections", "memberships", "clusters"), params=params, run=run,
+    code=("knoxel.learn.grounding", "knoxel.learn.words", "knoxel.figures.concepts"),
+    description="grounded concepts with their wording, and the knoxel/cluster figure",
+)
