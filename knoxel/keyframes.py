@@ -1,0 +1,277 @@
+"""From camera frames to object manipulation units and key frames (paper sections 4.3, 4.5).
+
+Pipeline, per demonstration and object:
+
+1. **Frame skipping.** The camera's frames are thinned to ``target_fps`` (5 Hz, as in the
+   paper) by keeping every ``round(fps / target_fps)``-th frame.
+2. **Raw speed.** Norm of the backward finite differences of the kept positions (the noisy
+   curve of the paper's figure 3).
+3. **LWR smoothing.** Each position coordinate is smoothed with locally weighted linear
+   regression (``statsmodels``' ``lowess``); the smoothed velocity is the time derivative of
+   the smoothed positions (``np.gradient``), the smoothed speed its norm. Motion frames are
+   those whose smoothed speed exceeds ``speed_threshold``.
+4. **OMUs.** Per object, a run of motion is a stretch of frames whose smoothed speed is above
+   ``rest_speed``, stretches less than ``merge_gap_s`` apart bridged (the pauses inside one
+   pick-and-place), that contains at least one frame above the threshold (hysteresis): it is
+   triggered by clear motion and ends when the object has come to rest, not when it slows
+   down for a slow final set-down after a fast carry. Runs spanning less than
+   ``min_omu_s`` or with a net displacement below ``min_displacement`` are noise. A run of
+   another object lying mostly inside a bigger one (an object nudged while another is set
+   on it) belongs to it, and the OMU lasts until that run ends too; runs of different objects
+   that merely overlap (one picked up while another is still being set down) stay separate
+   OMUs. The source is the object that travelled furthest (integral of its smoothed speed).
+5. **Key frames.** The key frame of an OMU is the first kept frame after its last motion
+   frame. Every object's position is averaged over ``n_average`` full-rate frames from the
+   key frame on (never reaching into the next OMU).
+
+Why the paper's 0.07 m/s threshold needs smoothing, and why positions (not speeds) are
+smoothed. With position noise sigma per axis (eq. 2) and a frame interval dt = 1/5 s, a raw
+velocity component has noise sd ``s = sqrt(2) * sigma / dt``; the raw speed of a still object
+is chi-distributed with 3 degrees of freedom, mean ``1.596 s``, rms ``sqrt(3) s``:
+
+* sigma = 0.0033 m (the paper's): s = 0.023 m/s, mean noise speed 0.037 m/s, ~3 % of the
+  frames of a still object above 0.07 m/s: the threshold alone does not work;
+* sigma = 0.006 m (a worse camera): s = 0.042 m/s, mean noise speed 0.068 m/s: the noise floor
+  *is* the threshold. Smoothing the speed magnitude cannot help there, since averaging a
+  non-negative quantity keeps its mean.
+
+Smoothing the zero-mean positions instead removes the floor itself: the derivative of a local
+linear fit over a window of W seconds is a least-squares slope, whose sd falls like
+``sigma * sqrt(12 / fps) / W**1.5`` (successive differences are anti-correlated and
+telescope), far faster than 1/sqrt(n), and it stays well determined at the start and end of a
+demonstration, where a smoothed *velocity* series would be a noisy one-sided extrapolation.
+The default window of 1.2 s (7 kept frames at 5 Hz, 3 either side; tricube weights make the
+outermost two 0) gives a still object a smoothed noise speed of mean ~0.006 m/s (max ~0.017
+over a demonstration) at the paper's settings and mean ~0.010 m/s (max ~0.03) at sigma =
+0.006 m with a 15 fps camera: the threshold is more than 10 sd of a smoothed component away,
+and ``rest_speed`` (0.035 m/s) still sits above the worst noise. A carried object at a
+0.25 m/s peak keeps ~0.22 m/s after smoothing. The window is short against the 1.5 s rest
+between demonstration steps plus the robot's approach, and it bridges the short pauses inside
+a step. ``lowess`` runs without robustness iterations: the noise is Gaussian, and robust
+reweighting would treat the onset of a motion as outliers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from pandera.typing import Series
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from statsmodels.nonparametric.smoothers_lowess import lowess
+
+from schemas import Frames, Keyframes, Omus
+from schemas._base import Table, col
+
+AXES = ("x", "y", "z")
+
+
+class KeyframeParams(BaseModel):
+    """Parameters of key frame extraction: the single place for their defaults."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    target_fps: float = Field(5.0, gt=0, description="frame rate the camera frames are thinned to by skipping frames (Hz), as in the paper; a slower camera is used as it is")
+    lowess_window_s: float = Field(1.2, gt=0, description="LWR bandwidth as a time window (s): each smoothed value is a tricube-weighted local linear fit over the kept frames within +-window/2; converted to lowess' frac per demonstration")
+    lowess_frac: float | None = Field(None, gt=0, le=1, description="if set, lowess' frac (fraction of a demonstration's kept frames per local fit) used as is instead of lowess_window_s; it then depends on the demonstration's length")
+    lowess_iterations: int = Field(0, ge=0, description="lowess robustness iterations (`it`); 0 because the noise is Gaussian and robust reweighting would flatten motion onsets")
+    speed_threshold: float = Field(0.07, gt=0, description="noise floor (m/s): a smoothed speed above it is object motion (paper section 4.5)")
+    rest_speed: float = Field(0.035, gt=0, description="hysteresis: an OMU triggered by speed_threshold extends over the neighbouring frames (and gaps up to merge_gap_s) while the smoothed speed stays above this (m/s), so it ends when the object is at rest, not when it merely slows down for the set-down; above the worst smoothed noise (~0.017 m/s at sigma 0.0033, ~0.03 at 0.006 with 15 fps)")
+    merge_gap_s: float = Field(1.4, ge=0, description="motion frames of one object at most this far apart in time (s) belong to one OMU. Pauses inside one pick-and-place (grip, lift-to-carry, a slow final lowering) leave gaps of up to ~0.8 s in the simulator and ~1.2 s for a very slow set-down; two steps moving the same object leave >= 2 s (1.5 s rest plus gripper times)")
+    min_omu_s: float = Field(0.4, ge=0, description="a run of motion frames spanning less than this (s) is a blip and ignored")
+    min_displacement: float = Field(0.02, ge=0, description="a run whose object ends up less than this far (m) from where it started is not a manipulation (noise or a nudge)")
+    contained_fraction: float = Field(0.5, gt=0, le=1, description="a run of another object overlapping an OMU by at least this fraction of its own duration belongs to that OMU (the source is the object that travelled furthest)")
+    n_average: int = Field(15, ge=1, description="full-rate frames from the key frame on over which object positions are averaged")
+
+    @model_validator(mode="after")
+    def _hysteresis(self) -> "KeyframeParams":
+        if self.rest_speed > self.speed_threshold:
+            raise ValueError("rest_speed must not exceed speed_threshold")
+        return self
+
+
+class Speeds(Table):
+    """Per demonstration, object and kept frame: raw and smoothed speed, motion flag."""
+
+    demo: Series[int] = col("demonstration index", ge=0)
+    object_id: Series[str] = col("object id")
+    frame: Series[int] = col("camera frame index of the kept frame", ge=0)
+    time: Series[float] = col("time (s)", ge=0)
+    speed_raw: Series[float] = col("norm of the finite-difference velocity between kept frames (m/s)", ge=0)
+    vx: Series[float] = col("velocity of the LWR-smoothed positions, world x (m/s)")
+    vy: Series[float] = col("smoothed velocity, world y (m/s)")
+    vz: Series[float] = col("smoothed velocity, world z (m/s)")
+    speed: Series[float] = col("norm of the smoothed velocity (m/s)", ge=0)
+    moving: Series[bool] = col("smoothed speed above the threshold")
+
+
+def frame_step(frames_of_demo: pd.DataFrame, target_fps: float) -> int:
+    """How many camera frames to advance per kept frame for one demonstration (>= 1)."""
+    per_frame = frames_of_demo.drop_duplicates("frame").sort_values("frame")
+    if len(per_frame) < 2:
+        return 1
+    dt = np.median(np.diff(per_frame["time"].to_numpy()) / np.diff(per_frame["frame"].to_numpy()))
+    if not np.isfinite(dt) or dt <= 0:
+        return 1
+    return max(1, int(round(1.0 / (dt * target_fps))))
+
+
+def _smooth(t: np.ndarray, y: np.ndarray, params: KeyframeParams, kept_fps: float) -> np.ndarray:
+    """LWR (lowess, local linear, tricube weights) of y(t), evaluated at t."""
+    n = len(t)
+    if n < 4:
+        return y.copy()
+    if params.lowess_frac is not None:
+        frac = params.lowess_frac
+    else:
+        # points within +-window/2 plus the one at the centre; the farthest get weight 0
+        frac = min(1.0, (params.lowess_window_s * kept_fps + 1.0) / n)
+    return lowess(y, t, frac=frac, it=params.lowess_iterations, delta=0.0, return_sorted=False)
+
+
+def object_speeds(frames: pd.DataFrame, params: KeyframeParams | None = None) -> pd.DataFrame:
+    """Raw and LWR-smoothed speed of every object at the kept frames (schema ``Speeds``)."""
+    params = params or KeyframeParams()
+    frames = Frames.validate(frames)
+    out = []
+    for demo, fd in frames.groupby("demo", sort=True):
+        step = frame_step(fd, params.target_fps)
+        kept = fd[fd["frame"] % step == 0]
+        for obj, fo in kept.groupby("object_id", sort=True):
+            fo = fo.sort_values("frame")
+            t = fo["time"].to_numpy(float)
+            p = fo[list(AXES)].to_numpy(float)
+            kept_fps = 1.0 / np.median(np.diff(t)) if len(t) > 1 else params.target_fps
+            if len(t) < 2:
+                v = vs = np.zeros_like(p)
+            else:
+                v = np.diff(p, axis=0) / np.diff(t)[:, None]
+                v = np.vstack([v[:1], v])  # frame 0 takes the first difference (raw speed only)
+                ps = np.column_stack([_smooth(t, p[:, k], params, kept_fps) for k in range(3)])
+                vs = np.gradient(ps, t, axis=0)
+            speed = np.linalg.norm(vs, axis=1)
+            out.append(pd.DataFrame({
+                "demo": demo, "object_id": obj, "frame": fo["frame"].to_numpy(), "time": t,
+                "speed_raw": np.linalg.norm(v, axis=1),
+                "vx": vs[:, 0], "vy": vs[:, 1], "vz": vs[:, 2],
+                "speed": speed, "moving": speed > params.speed_threshold,
+            }))
+    cols = list(Speeds.to_schema().columns)
+    df = pd.concat(out, ignore_index=True) if out else pd.DataFrame(columns=cols)
+    return Speeds.validate(df[cols])
+
+
+def _runs(moving: np.ndarray) -> list[tuple[int, int]]:
+    """Index ranges [i0, i1] (inclusive) of consecutive True values."""
+    idx = np.flatnonzero(moving)
+    if len(idx) == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    starts = np.r_[idx[0], idx[breaks + 1]]
+    ends = np.r_[idx[breaks], idx[-1]]
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def _candidates(so: pd.DataFrame, params: KeyframeParams) -> list[dict]:
+    """Motion runs of one object in one demonstration that pass the noise filters."""
+    so = so.sort_values("time")
+    t = so["time"].to_numpy(float)
+    speed = so["speed"].to_numpy(float)
+    # hysteresis: stretches above rest_speed, bridged over gaps up to merge_gap_s, are one run
+    # when one of their frames exceeds the threshold (a slow final set-down after a fast carry
+    # still belongs to the manipulation)
+    merged: list[list[int]] = []
+    for i0, i1 in _runs(speed > params.rest_speed):
+        if merged and t[i0] - t[merged[-1][1]] <= params.merge_gap_s + 1e-9:
+            merged[-1][1] = i1
+        else:
+            merged.append([i0, i1])
+    moving = so["moving"].to_numpy(bool)
+    merged = [[i0, i1] for i0, i1 in merged if moving[i0:i1 + 1].any()]
+    dt = np.diff(t, prepend=t[0] - (t[1] - t[0] if len(t) > 1 else 0.0))
+    v = so[["vx", "vy", "vz"]].to_numpy(float)
+    out = []
+    for i0, i1 in merged:
+        if t[i1] - t[i0] < params.min_omu_s - 1e-9:
+            continue
+        sl = slice(i0, i1 + 1)
+        displacement = float(np.linalg.norm((v[sl] * dt[sl, None]).sum(axis=0)))
+        if displacement < params.min_displacement:
+            continue
+        out.append({"object_id": so["object_id"].iloc[0], "t_start": float(t[i0]), "t_end": float(t[i1]),
+                    "travel": float((speed[sl] * dt[sl]).sum()), "displacement": displacement})
+    return out
+
+
+def find_omus(speeds: pd.DataFrame, params: KeyframeParams | None = None) -> pd.DataFrame:
+    """Cluster motion frames over time into OMUs (schema ``Omus``), in time order per demo."""
+    params = params or KeyframeParams()
+    speeds = Speeds.validate(speeds)
+    rows = []
+    for demo, sd in speeds.groupby("demo", sort=True):
+        cands = [c for _, so in sd.groupby("object_id", sort=True) for c in _candidates(so, params)]
+        cands.sort(key=lambda c: -c["travel"])
+        accepted: list[dict] = []
+        for c in cands:
+            length = max(c["t_end"] - c["t_start"], 1e-9)
+            home = None
+            for a in accepted:
+                overlap = min(a["t_end"], c["t_end"]) - max(a["t_start"], c["t_start"])
+                if overlap >= params.contained_fraction * length - 1e-9:
+                    home = a
+                    break
+            if home is None:
+                accepted.append(dict(c))
+            else:  # moved along with a bigger manipulation: the key frame waits for it to settle
+                home["t_start"] = min(home["t_start"], c["t_start"])
+                home["t_end"] = max(home["t_end"], c["t_end"])
+        times = np.unique(sd["time"].to_numpy(float))
+        accepted.sort(key=lambda a: a["t_start"])
+        for k, a in enumerate(accepted):
+            later = times[times > a["t_end"] + 1e-9]
+            key_time = float(later[0]) if len(later) else float(times[-1])
+            rows.append({"demo": demo, "omu": k, "source_id": a["object_id"], "t_start": a["t_start"],
+                         "t_end": a["t_end"], "key_time": key_time})
+    cols = list(Omus.to_schema().columns)
+    return Omus.validate(pd.DataFrame(rows, columns=cols))
+
+
+def keyframe_positions(frames: pd.DataFrame, omus: pd.DataFrame, params: KeyframeParams | None = None) -> pd.DataFrame:
+    """Positions of all objects at each OMU's key frame (schema ``Keyframes``).
+
+    Averages over ``n_average`` full-rate frames from the key frame on, stopping before the
+    next OMU of the demonstration starts.
+    """
+    params = params or KeyframeParams()
+    frames = Frames.validate(frames)
+    omus = Omus.validate(omus)
+    rows = []
+    for demo, od in omus.groupby("demo", sort=True):
+        fd = frames[frames["demo"] == demo]
+        frame_times = fd.drop_duplicates("frame").sort_values("frame")[["frame", "time"]]
+        od = od.sort_values("omu")
+        starts = od["t_start"].to_numpy(float)
+        for j, omu in enumerate(od.itertuples(index=False)):
+            # the key frame: the camera frame at key_time (the first kept frame after the OMU)
+            k = int(np.argmin(np.abs(frame_times["time"].to_numpy() - omu.key_time)))
+            key_frame, key_time = int(frame_times["frame"].iloc[k]), float(frame_times["time"].iloc[k])
+            window = frame_times.iloc[k:k + params.n_average]
+            if j + 1 < len(starts):
+                window = window[window["time"] < starts[j + 1]]
+            if window.empty:
+                window = frame_times.iloc[k:k + 1]
+            sel = fd[fd["frame"].isin(window["frame"])]
+            mean = sel.groupby("object_id", sort=True)[list(AXES)].mean()
+            for obj, pos in mean.iterrows():
+                rows.append({"demo": demo, "keyframe": int(omu.omu), "frame": key_frame, "time": key_time,
+                             "object_id": obj, "x": pos["x"], "y": pos["y"], "z": pos["z"],
+                             "is_source": obj == omu.source_id})
+    cols = list(Keyframes.to_schema().columns)
+    return Keyframes.validate(pd.DataFrame(rows, columns=cols))
+
+
+def extract_keyframes(frames: pd.DataFrame, params: KeyframeParams | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Frames -> (OMUs, key frames): ``object_speeds``, ``find_omus``, ``keyframe_positions``."""
+    params = params or KeyframeParams()
+    omus = find_omus(object_speeds(frames, params), params)
+    return omus, keyframe_positions(frames, omus, params)
+
