@@ -31,6 +31,9 @@ DEBUG = typer.Option(False, "--debug", help="show tracebacks")
 
 
 def _fail(e: BaseException, debug: bool) -> None:
+    if isinstance(e, BrokenPipeError):  # `knoxel show ... | head`: the reader has what it wanted
+        sys.stderr.close()
+        raise typer.Exit(0)
     if debug:
         raise e
     code = e.exit_code if isinstance(e, KnoxelError) else 1

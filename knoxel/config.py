@@ -18,6 +18,7 @@ from knoxel.errors import InputError
 
 def _sections() -> dict[str, type[BaseModel]]:
     # Imported here so that loading the config does not import the simulator or planners.
+    from knoxel.execution.params import ExecParams
     from knoxel.keyframes import KeyframeParams
     from knoxel.learn.params import LearnParams
     from knoxel.planning.params import PlanningParams
@@ -28,6 +29,7 @@ def _sections() -> dict[str, type[BaseModel]]:
         "keyframes": KeyframeParams,
         "learn": LearnParams,
         "planning": PlanningParams,
+        "execution": ExecParams,
     }
 
 

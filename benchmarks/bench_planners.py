@@ -1,0 +1,122 @@
+"""Planning time and plan cost per planner: the paper's scenes and generated sorting problems.
+
+    python benchmarks/bench_planners.py [--timeout 30] [--planners symk,fast-downward,...]
+
+Generated problems: N objects (half cubes, half cylinders, random colours) spread over D desks,
+a bright and a dark pallet of capacity N/4 each on the first desk, the concepts of experiment 2
+(cubes into the bright pallet, cylinders into the dark one), so formula 4 applies; the robot
+starts at the first desk. Every run has the same wall-clock limit; a run that exceeds it is
+shown as "timeout". Every plan shown was validated against the numeric, quantified problem.
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from knoxel.planning.errors import PlanningError  # noqa: E402
+from knoxel.planning.params import PlanningParams  # noqa: E402
+from knoxel.planning.planners import PLANNERS, solve  # noqa: E402
+from knoxel.planning.task import build_task  # noqa: E402
+from knoxel.scenario import load_scenario  # noqa: E402
+
+DESK_TOP = 0.75
+COLOURS = [(0.85, 0.10, 0.10), (0.10, 0.70, 0.20), (0.10, 0.20, 0.85), (0.95, 0.85, 0.10)]
+SORT_CONCEPTS = [({"shape": "cube"}, {"instance_of": "bright_pallet"}, "in"),
+                 ({"shape": "cylinder"}, {"instance_of": "dark_pallet"}, "in")]
+PAPER_CONCEPTS = {
+    "experiment1": [({"color": "yellow"}, {"color": "green"}, "on"), ({"color": "red"}, {"color": "yellow"}, "on")],
+    "experiment2": SORT_CONCEPTS,
+}
+
+
+def concepts(rows) -> pd.DataFrame:
+    import json
+
+    return pd.DataFrame([dict(concept_id=i, cluster_id=i, relation=r, source=json.dumps(s), target=json.dumps(t), words="")
+                         for i, (s, t, r) in enumerate(rows)])
+
+
+def paper_scene(name: str):
+    sc = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
+    rows = []
+    for o in sc.reproduction.objects:
+        d = sc.desk(o.desk)
+        ex, ey, ez = o.extent
+        rows.append(dict(object_id=o.id, desk=o.desk, shape=o.shape, instance_of=o.instance_of, size_x=ex, size_y=ey,
+                         size_z=ez, capacity=o.capacity, r=o.rgb[0], g=o.rgb[1], b=o.rgb[2],
+                         x=d.xy[0] + o.xy[0], y=d.xy[1] + o.xy[1], z=DESK_TOP + ez / 2))
+    df = pd.DataFrame(rows)
+    df["capacity"] = df["capacity"].astype("Int64")
+    return df, sc.reproduction.robot.desk, {d.id: tuple(d.xy) for d in sc.desks}, concepts(PAPER_CONCEPTS[name])
+
+
+def sorting_scene(n: int, desks: int, seed: int = 0):
+    rng = random.Random(seed)
+    origins = {f"desk{k + 1}": (2.5 * k, 0.0) for k in range(desks)}
+    rows = []
+    for name, x, rgb, cls in (("bright_pallet_a", -0.3, (0.92, 0.92, 0.88), "bright_pallet"),
+                              ("dark_pallet_b", 0.3, (0.15, 0.15, 0.18), "dark_pallet")):
+        rows.append(dict(object_id=name, desk="desk1", shape="pallet", instance_of=cls, size_x=0.3, size_y=0.22,
+                         size_z=0.05, capacity=n // 4, r=rgb[0], g=rgb[1], b=rgb[2], x=x, y=0.0, z=DESK_TOP + 0.025))
+    for i in range(n):
+        desk = f"desk{i % desks + 1}"
+        slot = i // desks
+        shape = "cube" if i % 2 == 0 else "cylinder"
+        rgb = rng.choice(COLOURS)
+        ox, oy = origins[desk]
+        x = ox - 0.45 + 0.09 * (slot % 11)
+        y = oy + (0.28, 0.19, -0.19, -0.28)[slot // 11 % 4]  # rows clear of the pallets at y = 0
+        rows.append(dict(object_id=f"{shape}_{i}", desk=desk, shape=shape, instance_of=f"{shape}_{i}", size_x=0.05,
+                         size_y=0.05, size_z=0.05, capacity=None, r=rgb[0], g=rgb[1], b=rgb[2], x=x, y=y, z=DESK_TOP + 0.025))
+    df = pd.DataFrame(rows)
+    df["capacity"] = df["capacity"].astype("Int64")
+    return df, "desk1", origins, concepts(SORT_CONCEPTS)
+
+
+def run(label: str, scene, robot, origins, cs, planners, timeout: float) -> list[dict]:
+    task = build_task(scene, cs, robot, desk_origins=origins)
+    out = []
+    for planner in planners:
+        params = PlanningParams(planner=planner, timeout=timeout, diagnosis_timeout=0.5)
+        start = time.perf_counter()
+        try:
+            plan = solve(task, params)
+            row = dict(time=f"{plan.planning_time.iloc[0]:.2f}", cost=f"{plan.cost.sum():g}", length=len(plan))
+        except PlanningError as e:
+            row = dict(time="timeout" if "timed out" in e.message else "failed", cost="-", length="-")
+        row = dict(problem=label, formulas="/".join(task.goals_table.formula), planner=planner, **row,
+                   wall=f"{time.perf_counter() - start:.1f}")
+        print(" | ".join(str(v) for v in row.values()), flush=True)
+        out.append(row)
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--timeout", type=float, default=30.0, help="wall-clock limit per planner run (s)")
+    ap.add_argument("--planners", default=",".join(PLANNERS))
+    ap.add_argument("--sizes", default="20x2,40x4,80x8", help="objects x desks, comma-separated")
+    args = ap.parse_args(argv)
+    planners = args.planners.split(",")
+    rows = []
+    print("problem | formulas | planner | planning time (s) | cost | length | wall incl. validation (s)")
+    for name in ("experiment1", "experiment2"):
+        rows += run(name, *paper_scene(name), planners, args.timeout)
+    for size in args.sizes.split(","):
+        n, d = (int(v) for v in size.split("x"))
+        rows += run(f"sort-{n}obj-{d}desks", *sorting_scene(n, d), planners, args.timeout)
+    print()
+    print(pd.DataFrame(rows).to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,426 @@
+"""The learning robot executes a validated plan in the simulator and checks it by perception.
+
+Each PDDL action becomes robot skills (``knoxel.sim.Robot``):
+
+================= ==================== ==============================================
+PDDL action       arguments            robot skill
+================= ==================== ==============================================
+move              ?from ?to            ``drive_to(to)``
+pick              ?o ?d                ``pick(o, then=<where the next step puts it>)``
+unstack           ?o ?b ?d             ``pick(o, ...)`` (from the top of block b)
+pick-from-pallet  ?o ?p ?d             ``pick(o, ...)``
+pick-from-place   ?o ?pl ?d            ``pick(o, ...)``
+place-on          ?o ?b ?d             ``place_on(o, b)``
+place-in          ?o ?p ?d             ``place_in(o, p)`` (a free slot of the pallet)
+place-on-desk     ?o ?d                ``place_at(o, d, <a free spot of desk d>)``
+place-at          ?o ?pl ?d            ``place_at(o, d, <xy of place pl>)``
+================= ==================== ==============================================
+
+Trailing parameters beyond these (the counting form's ``?n ?m``) are ignored. PDDL object
+names are the scene's object ids and desk ids unchanged (``knoxel.planning.problem`` checks
+them, it does not rename them); a place is ``<desk>_place_x<mm>_y<mm>`` (``place_constant``).
+
+After every step the robot parks (after a put-down: its base would hide the desk from the
+camera), looks at the scene with the noisy camera (``perceive_scene``, a fresh derived seed
+per look) and checks the step's effect *from what it perceives*: ``on`` / ``in`` by the
+relation prototypes of ``knoxel.relations``, a desk position by the ``at`` context, a pick
+by its gripper holding the object, a move by where its base is. Effects already achieved by
+earlier steps of the same plan are checked again on every look (a tower that fell over
+later is noticed). When an effect is not seen, the robot waits for things to come to rest,
+puts down anything it still holds, parks, looks again and asks ``replan`` for a new plan
+from that perceived scene (objects perceived on the floor are out of reach and left out),
+up to ``ExecParams.max_replans`` times. Nothing is ever teleported: every object moves only
+through the physics.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from knoxel.execution.params import ExecParams
+from knoxel.planning.problem import place_constant
+from knoxel.relations import AT_CONTEXT, classify, relation_features
+from knoxel.sim import Robot, World, derive_seed, perceive_scene, true_scene
+
+LOG_COLUMNS = ["attempt", "step", "action", "arguments", "t_start", "t_end", "robot_desk", "observed", "poses", "note"]
+
+PICKS = ("pick", "unstack", "pick-from-pallet", "pick-from-place")
+PLACES = ("place-on", "place-in", "place-on-desk", "place-at")
+ACTIONS = ("move", *PICKS, *PLACES)
+# numeric-form arity of each action (its leading parameters)
+ARITY = {"move": 2, "pick": 2, "unstack": 3, "pick-from-pallet": 3, "pick-from-place": 3,
+         "place-on": 3, "place-in": 3, "place-on-desk": 2, "place-at": 3}
+
+_PLACE = re.compile(r"^(?P<desk>.+)_(?P<const>place_x(?P<x>m?\d+)_y(?P<y>m?\d+))$")
+
+Replan = Callable[[pd.DataFrame, str, "str | None"], pd.DataFrame]
+
+
+@dataclass
+class ExecutionResult:
+    """What execution did and what the robot saw at the end.
+
+    ``log``: a ``schemas.execution.ExecutionLog`` table; ``final_scene``: the ``Scene`` the
+    robot perceives at the end; ``final_truth``: the ``Scene`` of the simulator's exact poses
+    (EVALUATION ONLY); ``replans``: how many new plans were asked for and used;
+    ``completed``: the last plan ran to its end with every effect observed (or the replanner
+    found nothing left to do); ``failure``: why not ('' when completed); ``left_out``: objects
+    the robot gave up on and left out of its replanning (on the floor, tipped over): a goal that
+    speaks of them can hold for the robot's plans and still fail when the caller judges the
+    final scene, which lists every object.
+    """
+
+    log: pd.DataFrame
+    final_scene: pd.DataFrame
+    final_truth: pd.DataFrame
+    replans: int
+    completed: bool = True
+    failure: str = ""
+    left_out: tuple[str, ...] = ()
+
+
+def parse_place(name: str) -> tuple[str, tuple[float, float]]:
+    """(desk id, desk-relative xy in m) of a place object name ``<desk>_place_x<mm>_y<mm>``."""
+    m = _PLACE.match(name)
+    if not m:
+        raise ValueError(f"{name!r} is not a place name (<desk>_place_x<mm>_y<mm>)")
+
+    def mm(s: str) -> float:
+        return -int(s[1:]) / 1000.0 if s.startswith("m") else int(s) / 1000.0
+
+    xy = (mm(m["x"]), mm(m["y"]))
+    if place_constant(xy) != m["const"]:
+        raise ValueError(f"{name!r} is not a canonical place name")
+    return m["desk"], xy
+
+
+def on_floor(scene: pd.DataFrame, desk_top: float, margin: float) -> list[str]:
+    """Ids of the objects perceived with their bottom ``margin`` m or more below the desk top."""
+    bottom = scene["z"].to_numpy(float) - scene["size_z"].to_numpy(float) / 2
+    return scene.loc[bottom < desk_top - margin, "object_id"].astype(str).tolist()
+
+
+def not_upright(scene: pd.DataFrame, desk_top: float, tolerance: float, floor_margin: float) -> list[str]:
+    """Ids of the objects whose perceived centre is lower than an upright object's resting on a desk top.
+
+    The camera gives centres, not orientations: an object of known height whose bottom would be
+    more than ``tolerance`` m below the desk top (but not ``floor_margin`` or more: on the floor)
+    has tipped over. Objects
+    resting on other objects or in pallets are never below the desk top, so they never count.
+    Not every tipped pose is caught (a prism on one of its sides rests only a few mm low).
+    """
+    bottom = scene["z"].to_numpy(float) - scene["size_z"].to_numpy(float) / 2
+    low = (bottom < desk_top - tolerance) & (bottom >= desk_top - floor_margin)
+    return scene.loc[low, "object_id"].astype(str).tolist()
+
+
+def free_spot(scene: pd.DataFrame, world: World, desk: str, obj: str, near: Sequence[float],
+              clearance: float, margin: float) -> tuple[float, float] | None:
+    """A desk-relative xy on ``desk`` where ``obj`` fits clear of every perceived object there.
+
+    Candidates lie on a 2.5 cm grid at least ``margin`` m inside the desk edges; a candidate is
+    free when its footprint keeps ``clearance`` m from every other object's perceived footprint.
+    Of the free ones, the one nearest the desk centre (ties: nearest ``near``, world xy).
+    """
+    d = world.desks[desk]
+    origin = np.asarray(d.xy, float)
+    me = scene.set_index("object_id").loc[obj]
+    half = np.array([me.size_x, me.size_y]) / 2
+    others = scene[(scene.object_id != obj) & (scene.desk == desk)]
+    o_xy = others[["x", "y"]].to_numpy(float) - origin
+    o_half = others[["size_x", "size_y"]].to_numpy(float) / 2
+    hx, hy = d.size[0] / 2 - margin, d.size[1] / 2 - margin
+    best, key = None, None
+    for u in np.arange(-hx, hx + 1e-9, 0.025):
+        for v in np.arange(-hy, hy + 1e-9, 0.025):
+            c = np.array([u, v])
+            sep = np.abs(o_xy - c) - (o_half + half + clearance)
+            if len(o_xy) and np.any(np.all(sep < 0, axis=1)):
+                continue
+            k = (round(float(np.hypot(u, v)), 3), float(np.hypot(*(origin + c - np.asarray(near[:2])))))
+            if key is None or k < key:
+                best, key = (float(u), float(v)), k
+    return best
+
+
+class _Executor:
+    def __init__(self, world: World, robot: Robot, replan: Replan, params: ExecParams, sigma: float, seed: int,
+                 fps: float):
+        self.world, self.robot, self.replan = world, robot, replan
+        self.params, self.sigma, self.seed, self.fps = params, sigma, seed, fps
+        self.t0 = world.time
+        self.looks = 0
+        self.rows: list[dict] = []
+        self.scene: pd.DataFrame | None = None
+        self.left_out: set[str] = set()
+
+    # ------------------------------------------------------------------ perception
+    def look(self, park: bool = True) -> pd.DataFrame:
+        """Park (so the robot hides nothing from the desk cameras) and perceive the scene."""
+        if park:
+            self.robot.park()
+        self.looks += 1
+        seed = derive_seed(self.seed, "execute", "look", self.looks)
+        self.scene = perceive_scene(self.world, self.sigma, seed, self.params.n_frames, self.fps)
+        return self.scene
+
+    def _rows(self, scene: pd.DataFrame) -> dict[str, pd.Series]:
+        return {str(r.object_id): r for _, r in scene.iterrows()}
+
+    def relation_seen(self, scene: pd.DataFrame, rel: str, src: str, tgt: str) -> tuple[bool, str]:
+        rows = self._rows(scene)
+        if src not in rows or tgt not in rows:
+            return False, f"{src if src not in rows else tgt} not seen"
+        s, t = rows[src], rows[tgt]
+        feats = relation_features(np.array([s.x, s.y, s.z], float), np.array([s.size_x, s.size_y, s.size_z], float),
+                                  np.array([t.x, t.y, t.z], float), np.array([t.size_x, t.size_y, t.size_z], float))
+        names, _ = classify(feats)
+        if names[0] == rel:
+            return True, ""
+        return False, (f"{src} not seen {rel} {tgt} (perceived {names[0] or 'no relation'}: "
+                       f"dx {float(feats['dx']):+.3f}, dy {float(feats['dy']):+.3f}, gap_z {float(feats['gap_z']):+.3f} m)")
+
+    def on_desk_seen(self, scene: pd.DataFrame, obj: str, desk: str, xy: Sequence[float] | None) -> tuple[bool, str]:
+        """``obj`` stands on the top of ``desk`` (at desk-relative ``xy`` when given), per perception."""
+        rows = self._rows(scene)
+        if obj not in rows:
+            return False, f"{obj} not seen"
+        r = rows[obj]
+        gap = float(r.z - r.size_z / 2 - self.world.desk_top)
+        if r.desk != desk:
+            return False, f"{obj} perceived at {r.desk}, not {desk}"
+        if abs(gap) > self.params.contact_tolerance:
+            where = "on the floor" if gap < -self.params.floor_margin else "not on the desk top"
+            return False, f"{obj} {where} (bottom {gap:+.3f} m from the desk top)"
+        if xy is not None:
+            origin = np.asarray(self.world.desks[desk].xy, float)
+            semi = 1.0 / np.sqrt(np.asarray(AT_CONTEXT.weights, float))[:2]
+            rel = np.array([r.x, r.y]) - origin - np.asarray(xy, float)
+            if float(np.sqrt(np.sum((rel / semi) ** 2))) > 1.0:
+                return False, f"{obj} perceived {np.hypot(*rel):.3f} m from its place {list(xy)}"
+        return True, ""
+
+    def effect_seen(self, action: str, args: Sequence[str], scene: pd.DataFrame,
+                    before: pd.DataFrame | None = None) -> tuple[bool, str]:
+        """Whether the step's effect shows in the perceived ``scene`` (and the robot's own state).
+
+        ``before``: the scene perceived before the step; a pick is seen when the gripper holds
+        the object and the camera sees it lifted by ``lift_min`` or more since then.
+        """
+        r = self.robot
+        if action == "move":
+            return (r.desk == args[1], "" if r.desk == args[1] else f"robot at {r.desk}, not {args[1]}")
+        if action in PICKS:
+            if r.holding != args[0]:
+                return False, f"not holding {args[0]} (holding {r.holding or 'nothing'})"
+            if before is not None:
+                now, then = self._rows(scene).get(args[0]), self._rows(before).get(args[0])
+                if now is not None and then is not None and float(now.z - then.z) < self.params.lift_min:
+                    return False, f"{args[0]} not seen lifted (rose {float(now.z - then.z):+.3f} m)"
+            return True, ""
+        o = args[0]
+        if action == "place-on":
+            return self.relation_seen(scene, "on", o, args[1])
+        if action == "place-in":
+            return self.relation_seen(scene, "in", o, args[1])
+        if action == "place-on-desk":
+            return self.on_desk_seen(scene, o, args[1], None)
+        desk, xy = parse_place(args[1])
+        return self.on_desk_seen(scene, o, desk, xy)
+
+    # ------------------------------------------------------------------ acting
+    def target_of(self, action: str, args: Sequence[str], spots: dict[int, tuple[str, tuple[float, float]]],
+                  index: int) -> str | np.ndarray | None:
+        """Where a place step puts its object: an object id, or a world xy."""
+        if action in ("place-on", "place-in"):
+            return args[1]
+        if action in ("place-on-desk", "place-at"):
+            desk, xy = spots[index]
+            return np.asarray(self.world.desks[desk].xy, float) + np.asarray(xy, float)
+        return None
+
+    def spot_for(self, action: str, args: Sequence[str]) -> tuple[str, tuple[float, float]] | None:
+        """(desk, desk-relative xy) of a place-on-desk / place-at step; None where no free spot."""
+        if action == "place-at":
+            desk, xy = parse_place(args[1])
+            return (args[2] if len(args) > 2 else desk), xy
+        desk = args[1]
+        scene = self.scene
+        held = self.robot.holding  # in the air, at the robot: it takes no room on a desk
+        skip = set(on_floor(scene, self.world.desk_top, self.params.floor_margin)) | ({held} if held else set())
+        visible = scene[~scene.object_id.isin(skip - {args[0]})]
+        xy = free_spot(visible, self.world, desk, args[0], self.robot.base.xy, self.params.free_clearance,
+                       self.params.free_margin)
+        return None if xy is None else (desk, xy)
+
+    def act(self, action: str, args: Sequence[str], then, spot, drop: float | None):
+        r = self.robot
+        if action == "move":
+            return r.drive_to(args[1])
+        if action in PICKS:
+            return r.pick(args[0], then=then)
+        if action == "place-on":
+            return r.place_on(args[0], args[1], drop_at_fraction=drop)
+        if action == "place-in":
+            return r.place_in(args[0], args[1], drop_at_fraction=drop)
+        if spot is None:
+            return None
+        return r.place_at(args[0], spot[0], spot[1], drop_at_fraction=drop)
+
+    # ------------------------------------------------------------------ logging
+    def log(self, attempt: int, step: int, action: str, args: Sequence[str], t_start: float, observed: bool,
+            scene: pd.DataFrame, note: str) -> None:
+        poses = {str(r.object_id): [round(float(r.x), 5), round(float(r.y), 5), round(float(r.z), 5)]
+                 for r in scene.itertuples(index=False)}
+        self.rows.append(dict(attempt=attempt, step=int(step), action=action, arguments=list(args),
+                              t_start=float(t_start), t_end=float(self.world.time - self.t0),
+                              robot_desk=str(self.robot.desk), observed=bool(observed),
+                              poses=json.dumps(poses, sort_keys=True), note=note))
+
+    # ------------------------------------------------------------------ one plan
+    def run_plan(self, plan: pd.DataFrame, attempt: int, first_note: str) -> tuple[bool, str]:
+        """Execute one plan; (every effect seen, why not)."""
+        steps = plan.sort_values("step").reset_index(drop=True)
+        actions = [str(a) for a in steps["action"]]
+        arguments = [[str(x) for x in a][: ARITY.get(act, len(a))] for act, a in zip(actions, steps["arguments"])]
+        for act in actions:
+            if act not in ACTIONS:
+                return False, f"unknown action {act!r} in the plan"
+        fault = self.params.fault_step if attempt == 0 else None
+        established: dict[str, tuple[int, str, list[str]]] = {}  # object -> (step, place action, args)
+        spots: dict[int, tuple[str, tuple[float, float]] | None] = {}
+        note_prefix = first_note
+        for i, (action, args) in enumerate(zip(actions, arguments)):
+            step = int(steps.loc[i, "step"])
+            t_start = self.world.time - self.t0
+            notes = [note_prefix] if note_prefix else []
+            note_prefix = ""
+            then = None
+            if action in PICKS and i + 1 < len(actions) and actions[i + 1] in PLACES:
+                nxt = i + 1
+                if actions[nxt] in ("place-on-desk", "place-at"):
+                    spots[nxt] = self.spot_for(actions[nxt], arguments[nxt])
+                if spots.get(nxt) is not None or actions[nxt] in ("place-on", "place-in"):
+                    then = self.target_of(actions[nxt], arguments[nxt], spots, nxt)
+            spot = None
+            if action in ("place-on-desk", "place-at"):
+                spot = spots.get(i) or self.spot_for(action, args)
+            drop = None
+            if fault is not None and action in PLACES and i >= fault:
+                drop, fault = self.params.fault_fraction, None
+                notes.append(f"fault injected: grasp released at {drop:g} of the carry")
+            if action in ("place-on-desk", "place-at") and spot is None:
+                result = None
+                notes.append(f"no free spot on {args[1]} for {args[0]}")
+            else:
+                result = self.act(action, args, then, spot, drop)
+                # the skill's own verdict comes from the simulator's true poses: the robot does not
+                # know it. It knows what its gripper did (dropped) and why a skill could not start.
+                if result is not None and result.note and result.note != "effect does not hold":
+                    notes.append(f"skill: {result.note}")
+            park = action in PLACES or (action in PICKS and self.robot.holding is None)
+            before = self.scene
+            scene = self.look(park=park)
+            seen, why = self.effect_seen(action, args, scene, before) if result is not None else (False, "not attempted")
+            if seen:
+                if action in PICKS:
+                    established.pop(args[0], None)
+                elif action in PLACES:
+                    established[args[0]] = (step, action, args)
+                for obj, (k, a, g) in list(established.items()):
+                    still, why_k = self.effect_seen(a, g, scene)
+                    if not still:
+                        seen, why = False, f"effect of step {k} ({a} {' '.join(g)}) no longer seen: {why_k}"
+                        break
+            if not seen:
+                notes.append(f"effect not observed: {why}")
+            self.log(attempt, step, action, args, t_start, seen, scene, "; ".join(notes))
+            if not seen:
+                return False, f"attempt {attempt} step {step} ({action} {' '.join(args)}): {why}"
+        return True, ""
+
+    # ------------------------------------------------------------------ recovery
+    def recover(self) -> tuple[pd.DataFrame, list[str]]:
+        """Let things come to rest, put down what is held, park and look; the scene to replan from."""
+        notes: list[str] = []
+        self.world.settle(max_time=self.params.settle_time)
+        held = self.robot.holding
+        if held is not None:
+            self.look(park=False)
+            spot = self.spot_for("place-on-desk", [held, self.robot.desk])
+            if spot is not None:
+                self.robot.place_at(held, spot[0], spot[1])
+                notes.append(f"put {held} down on {spot[0]} at {[round(v, 3) for v in spot[1]]}")
+            self.world.settle(max_time=self.params.settle_time)
+        scene = self.look(park=True)
+        floor = on_floor(scene, self.world.desk_top, self.params.floor_margin)
+        if floor:
+            notes.append(f"out of reach on the floor, left out of the new plan: {', '.join(sorted(floor))}")
+        tipped = not_upright(scene, self.world.desk_top, self.params.contact_tolerance, self.params.floor_margin)
+        if tipped:
+            notes.append(f"lying lower than upright (tipped over; no skill sets it up again), left out of the new plan: "
+                         f"{', '.join(sorted(tipped))}")
+        scene = scene[~scene.object_id.isin([*floor, *tipped])].reset_index(drop=True)
+        self.left_out |= set(floor) | set(tipped)
+        return scene, notes
+
+    def mark(self, note: str) -> None:
+        if self.rows:
+            old = self.rows[-1]["note"]
+            self.rows[-1]["note"] = f"{old}; {note}" if old else note
+
+    # ------------------------------------------------------------------ the whole run
+    def run(self, plan: pd.DataFrame) -> ExecutionResult:
+        self.look(park=True)
+        attempt, replans, note = 0, 0, ""
+        completed, failure = False, ""
+        while True:
+            ok, failure = self.run_plan(plan, attempt, note)
+            if ok:
+                completed, failure = True, ""
+                break
+            if replans >= self.params.max_replans:
+                failure = f"{failure}; replans exhausted ({self.params.max_replans})"
+                self.mark(f"FAILED: replans exhausted ({self.params.max_replans})")
+                break
+            scene, notes = self.recover()
+            try:
+                new_plan = self.replan(scene, self.robot.desk, self.robot.holding)
+            except Exception as e:  # the caller judges the outcome; a replanner's fault ends execution
+                failure = f"{failure}; replan failed: {type(e).__name__}: {e}"
+                self.mark(f"FAILED: replan failed: {type(e).__name__}: {e}")
+                break
+            replans += 1
+            attempt += 1
+            self.mark("; ".join([*notes, f"replanned (attempt {attempt}, {len(new_plan)} steps)"]))
+            note = f"replan {replans} from the perceived scene"
+            if len(new_plan) == 0:
+                completed, failure = True, ""
+                break
+            plan = new_plan
+        self.robot.park()
+        self.world.settle(max_time=self.params.settle_time)  # the final scene is a scene at rest
+        final = self.look(park=False)
+        truth = true_scene(self.world)
+        log = pd.DataFrame(self.rows, columns=LOG_COLUMNS)
+        return ExecutionResult(log, final, truth, replans, completed, failure, tuple(sorted(self.left_out)))
+
+
+def execute_plan(world: World, robot: Robot, plan: pd.DataFrame, replan: Replan, params: ExecParams | None = None,
+                 sigma: float = 0.0033, seed: int = 0, fps: float = 30.0) -> ExecutionResult:
+    """Execute ``plan`` (a ``schemas.planning.Plan`` table) with ``robot`` in ``world``.
+
+    ``replan(scene, robot_desk, holding)`` returns a new ``Plan`` table from a perceived
+    ``Scene`` (objects out of reach left out), the robot's desk and what it holds (normally
+    None: the robot puts down what it holds first); an empty table means nothing is left to
+    do. ``sigma`` (m) and ``fps`` (Hz) are the camera's noise and frame rate; every look
+    uses a seed derived from ``seed``. Never raises for a failed execution: the result's log,
+    ``completed`` and ``failure`` say what happened, and the caller judges the outcome.
+    """
+    return _Executor(world, robot, replan, params or ExecParams(), sigma, seed, fps).run(plan)

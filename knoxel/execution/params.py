@@ -1,0 +1,42 @@
+"""Parameters of the learning robot's executor: the single place for their defaults."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class ExecParams(BaseModel):
+    """How the learning robot executes a plan, checks it by perception, and recovers.
+
+    ``fault_step`` / ``fault_fraction`` inject a real fault (for tests and demos): at that plan
+    step of the *first* plan (a ``place-*`` step; if the step is another action, the first
+    ``place-*`` step after it) the grasp is released at ``fault_fraction`` of the carry, and
+    the object falls through the physics (``Robot.place_*(drop_at_fraction=...)``).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    max_replans: int = Field(3, ge=0, description="how many times the robot may replan after an effect it did not see")
+    n_frames: int = Field(10, ge=1, description="camera frames averaged per look at the scene (one look after every step)")
+    fault_step: int | None = Field(
+        None, ge=0,
+        description="index of the first plan's step at which the carried object is dropped mid-carry (None: no fault)",
+    )
+    fault_fraction: float = Field(0.5, ge=0.0, le=1.0, description="fraction of the carry above the desk at which it is dropped")
+    settle_time: float = Field(
+        3.0, ge=0, description="longest wait for everything to come to rest before looking again after a failure (s)",
+    )
+    contact_tolerance: float = Field(
+        0.012, gt=0,
+        description="largest perceived gap between an object's bottom and the desk top for 'stands on the desk' (m); "
+        "the 'on' prototype's semi-axis in gap_z",
+    )
+    lift_min: float = Field(0.03, gt=0, description="a picked object must be seen this much higher than before the pick (m)")
+    floor_margin: float = Field(
+        0.05, gt=0,
+        description="an object perceived with its bottom this far below the desk top is on the floor: out of reach (m)",
+    )
+    free_clearance: float = Field(
+        0.04, ge=0, description="gap kept between footprints when choosing a free spot on a desk (place-on-desk) (m)",
+    )
+    free_margin: float = Field(0.08, ge=0, description="distance of a chosen free spot from the desk's edges (m)")

@@ -1,0 +1,317 @@
+"""The world model (paper section 4.2) as a unified-planning model, one writer for its PDDL.
+
+Several workdesks, each a blocks world with pallets; one robot that moves between desks and
+carries one object at a time. Object properties are p(x, c) predicates (``color``,
+``shape``, ``instance_of``, and ``named`` for the named places of absolute-position
+concepts), spatial relations are binary predicates (``on``, ``in``, ``at``).
+
+Capacity (section 4.10): every target ``thing`` has ``capacity`` and ``amount``. An action
+that forms a relation with a target needs ``amount < capacity`` and increases ``amount``;
+one that breaks it decreases ``amount``. A block holds one object on top (capacity 1), a
+pallet its capacity, a named place one object.
+
+The model exists in two forms, with the same action names and the same leading parameters:
+
+- ``numeric`` (PDDL2.1 numeric fluents): the form written to ``domain.pddl`` and the one every
+  plan is validated against;
+- ``counting`` (propositional, for Fast Downward / SymK, which have no numeric fluents):
+  ``amount`` becomes ``(amount-is ?t ?n)`` over count objects ``n0 .. nK`` with a static
+  successor relation ``(succ ?n ?m)``; ``amount < capacity`` becomes
+  ``(amount-is ?t ?n) (succ ?n ?m) (within ?t ?m)`` (``within`` is static: ``m <= capacity(t)``),
+  the increase moves ``amount-is`` one step up, and ``amount = capacity`` becomes
+  ``(exists (?n - count) (and (amount-is ?y ?n) (capacity-is ?y ?n)))``. Each action that
+  touches a count has two trailing count parameters ``?n ?m``; dropping them gives the
+  numeric action.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Iterable, Mapping
+
+import unified_planning.shortcuts as ups
+from unified_planning.model import Fluent, InstantaneousAction, Object, Type
+from unified_planning.model.fnode import FNode
+
+from knoxel.planning.params import ActionCosts
+
+ups.get_environment().credits_stream = None
+
+# Concept JSON key -> (property predicate, type of its constants).
+PROPERTIES: dict[str, tuple[str, str]] = {
+    "color": ("color", "color_name"),
+    "shape": ("shape", "shape_name"),
+    "instance_of": ("instance_of", "class_name"),
+    "place": ("named", "place_name"),  # a named place of a desk: (named ?y place_x100_ym50)
+}
+# Relation -> (source type, target type). Sources are what the robot can carry.
+RELATIONS: dict[str, tuple[str, str]] = {
+    "on": ("block", "block"),
+    "in": ("block", "pallet"),
+    "at": ("block", "place"),
+}
+PARAM_OF = {"pallet": "p", "place": "pl", "color_name": "c", "shape_name": "s", "class_name": "k", "place_name": "pn"}
+# Actions whose cost is the "move", "pick" or "place" cost.
+ACTION_KIND = {
+    "move": "move",
+    "pick": "pick", "unstack": "pick", "pick-from-pallet": "pick", "pick-from-place": "pick",
+    "place-on": "place", "place-in": "place", "place-on-desk": "place", "place-at": "place",
+}
+
+
+@dataclass(frozen=True)
+class WorldModel:
+    """Types, fluents and actions of one form of the world model (immutable once built)."""
+
+    numeric: bool
+    costs: ActionCosts
+    types: Mapping[str, Type]
+    fluents: Mapping[str, Fluent]
+    actions: Mapping[str, InstantaneousAction]
+    # numeric action parameters per action (the counting form has two more, trailing)
+    arity: Mapping[str, int] = field(default_factory=dict)
+
+    def full(self, y: FNode | Object) -> FNode:
+        """``amount(y) = capacity(y)`` in this form."""
+        if self.numeric:
+            return ups.Equals(self.fluents["amount"](y), self.fluents["capacity"](y))
+        n = ups.Variable("n", self.types["count"])
+        return ups.Exists(ups.And(self.fluents["amount-is"](y, n), self.fluents["capacity-is"](y, n)), n)
+
+    def action_costs(self) -> dict[InstantaneousAction, FNode]:
+        per_kind = {"move": self.costs.move, "pick": self.costs.pick, "place": self.costs.place}
+        return {a: ups.Int(per_kind[ACTION_KIND[name]]) for name, a in self.actions.items()}
+
+
+def build_model(costs: ActionCosts | None = None, numeric: bool = True) -> WorldModel:
+    """Build the world model; ``numeric=False`` gives the counting form (see module doc)."""
+    costs = costs or ActionCosts()
+    T: dict[str, Type] = {}
+    T["desk"] = ups.UserType("desk")
+    T["thing"] = ups.UserType("thing")
+    for sub in ("block", "pallet", "place"):
+        T[sub] = ups.UserType(sub, T["thing"])
+    for _, tname in PROPERTIES.values():
+        T[tname] = ups.UserType(tname)
+    if not numeric:
+        T["count"] = ups.UserType("count")
+    B = ups.BoolType()
+    F: dict[str, Fluent] = {}
+
+    def fl(name: str, typ=B, **sig: str) -> Fluent:
+        F[name] = ups.Fluent(name, typ, **{k: T[v] for k, v in sig.items()})
+        return F[name]
+
+    fl("robot-at", d="desk")
+    fl("hand-empty")
+    fl("holding", o="block")
+    fl("at-desk", t="thing", d="desk")
+    fl("on-desk", o="block")  # stands directly on the desk top
+    fl("clear", o="block")  # nothing on it, and it is not in a pallet
+    # one parameter name per type, so the writer never renames them
+    for rel, (s, t) in RELATIONS.items():
+        fl(rel, o=s, **{PARAM_OF[t] if t != s else "b": t})
+    for pred, tname in PROPERTIES.values():
+        fl(pred, t="thing", **{PARAM_OF[tname]: tname})
+    if numeric:
+        fl("amount", ups.IntType(0, None), t="thing")
+        fl("capacity", ups.IntType(0, None), t="thing")
+    else:
+        fl("amount-is", t="thing", n="count")
+        fl("capacity-is", t="thing", n="count")
+        fl("within", t="thing", n="count")
+        fl("succ", n="count", m="count")
+
+    A: dict[str, InstantaneousAction] = {}
+    arity: dict[str, int] = {}
+
+    def action(name: str, counted: bool = False, **params: str) -> InstantaneousAction:
+        arity[name] = len(params)
+        if counted and not numeric:
+            params = {**params, "n": "count", "m": "count"}
+        a = ups.InstantaneousAction(name, **{k: T[v] for k, v in params.items()})
+        A[name] = a
+        return a
+
+    def form(a: InstantaneousAction, target, up: bool) -> None:
+        """Capacity rule on ``target``: precondition (forming only) and amount change."""
+        if numeric:
+            if up:
+                a.add_precondition(ups.LT(F["amount"](target), F["capacity"](target)))
+                a.add_increase_effect(F["amount"](target), 1)
+            else:
+                a.add_decrease_effect(F["amount"](target), 1)
+            return
+        n, m = a.parameter("n"), a.parameter("m")
+        a.add_precondition(F["amount-is"](target, n))
+        if up:
+            a.add_precondition(F["succ"](n, m))
+            a.add_precondition(F["within"](target, m))
+        else:
+            a.add_precondition(F["succ"](m, n))
+        a.add_effect(F["amount-is"](target, n), False)
+        a.add_effect(F["amount-is"](target, m), True)
+
+    def take(a: InstantaneousAction, o, d) -> None:
+        a.add_precondition(F["robot-at"](d))
+        a.add_precondition(F["at-desk"](o, d))
+        a.add_precondition(F["hand-empty"]())
+        a.add_effect(F["hand-empty"](), False)
+        a.add_effect(F["holding"](o), True)
+        a.add_effect(F["at-desk"](o, d), False)
+
+    def put(a: InstantaneousAction, o, d) -> None:
+        a.add_precondition(F["robot-at"](d))
+        a.add_precondition(F["holding"](o))
+        a.add_effect(F["holding"](o), False)
+        a.add_effect(F["hand-empty"](), True)
+        a.add_effect(F["at-desk"](o, d), True)
+
+    a = action("move", **{"from": "desk", "to": "desk"})
+    a.add_precondition(F["robot-at"](a.parameter("from")))
+    a.add_precondition(ups.Not(ups.Equals(a.parameter("from"), a.parameter("to"))))
+    a.add_effect(F["robot-at"](a.parameter("from")), False)
+    a.add_effect(F["robot-at"](a.parameter("to")), True)
+
+    a = action("pick", o="block", d="desk")
+    o, d = a.parameter("o"), a.parameter("d")
+    take(a, o, d)
+    a.add_precondition(F["on-desk"](o))
+    a.add_precondition(F["clear"](o))
+    a.add_effect(F["on-desk"](o), False)
+
+    a = action("unstack", counted=True, o="block", b="block", d="desk")
+    o, t, d = a.parameter("o"), a.parameter("b"), a.parameter("d")
+    take(a, o, d)
+    a.add_precondition(F["on"](o, t))
+    a.add_precondition(F["clear"](o))
+    a.add_effect(F["on"](o, t), False)
+    a.add_effect(F["clear"](t), True)
+    form(a, t, up=False)
+
+    a = action("pick-from-pallet", counted=True, o="block", p="pallet", d="desk")
+    o, p, d = a.parameter("o"), a.parameter("p"), a.parameter("d")
+    take(a, o, d)
+    a.add_precondition(F["in"](o, p))
+    a.add_effect(F["in"](o, p), False)
+    a.add_effect(F["clear"](o), True)
+    form(a, p, up=False)
+
+    a = action("pick-from-place", counted=True, o="block", pl="place", d="desk")
+    o, pl, d = a.parameter("o"), a.parameter("pl"), a.parameter("d")
+    take(a, o, d)
+    a.add_precondition(F["at"](o, pl))
+    a.add_precondition(F["clear"](o))
+    a.add_effect(F["at"](o, pl), False)
+    form(a, pl, up=False)
+
+    a = action("place-on", counted=True, o="block", b="block", d="desk")
+    o, t, d = a.parameter("o"), a.parameter("b"), a.parameter("d")
+    put(a, o, d)
+    a.add_precondition(F["at-desk"](t, d))
+    a.add_precondition(F["clear"](t))
+    a.add_effect(F["clear"](t), False)
+    a.add_effect(F["on"](o, t), True)
+    form(a, t, up=True)
+
+    a = action("place-in", counted=True, o="block", p="pallet", d="desk")
+    o, p, d = a.parameter("o"), a.parameter("p"), a.parameter("d")
+    put(a, o, d)
+    a.add_precondition(F["at-desk"](p, d))
+    a.add_effect(F["in"](o, p), True)
+    a.add_effect(F["clear"](o), False)
+    form(a, p, up=True)
+
+    a = action("place-on-desk", o="block", d="desk")
+    o, d = a.parameter("o"), a.parameter("d")
+    put(a, o, d)
+    a.add_effect(F["on-desk"](o), True)
+
+    a = action("place-at", counted=True, o="block", pl="place", d="desk")
+    o, pl, d = a.parameter("o"), a.parameter("pl"), a.parameter("d")
+    put(a, o, d)
+    a.add_precondition(F["at-desk"](pl, d))
+    a.add_effect(F["at"](o, pl), True)
+    form(a, pl, up=True)
+
+    return WorldModel(numeric=numeric, costs=costs, types=T, fluents=F, actions=A, arity=arity)
+
+
+def count_object(i: int) -> str:
+    """Name of the count object for the number ``i`` in the counting form."""
+    return f"count-{i}"
+
+
+def reserved_names() -> set[str]:
+    """Names of the model's types, predicates, functions and actions (both forms), lower case."""
+    names: set[str] = {"total-cost", "object", "number"}
+    for numeric in (True, False):
+        m = build_model(numeric=numeric)
+        names |= set(m.types) | set(m.fluents) | set(m.actions)
+    return {n.lower() for n in names}
+
+
+def new_problem(model: WorldModel, name: str, actions: Iterable[str] | None = None) -> ups.Problem:
+    """An empty problem holding the model's fluents, actions (all, or those named) and the total-cost metric."""
+    problem = ups.Problem(name)
+    for fname, f in model.fluents.items():
+        if f.type.is_bool_type():
+            problem.add_fluent(f, default_initial_value=False)
+        else:
+            problem.add_fluent(f, default_initial_value=1 if fname == "capacity" else 0)
+    keep = set(model.actions if actions is None else actions)
+    for a in model.actions.values():
+        if a.name in keep:
+            problem.add_action(a)
+    costs = {a: c for a, c in model.action_costs().items() if a.name in keep}
+    problem.add_quality_metric(ups.MinimizeActionCosts(costs))
+    return problem
+
+
+# The actions that form and break each relation.
+FORMING_ACTION = {"on": "place-on", "in": "place-in", "at": "place-at"}
+BREAKING_ACTION = {"on": "unstack", "in": "pick-from-pallet", "at": "pick-from-place"}
+
+
+def relevant_actions(model: WorldModel, goal_relations: Iterable[str], initial_relations: Iterable[str]) -> list[str]:
+    """The actions a planner needs; leaving out the others keeps the optimal plan cost.
+
+    Pick costs are the same for every pick action and place costs for every place action, and
+    ``place-on-desk`` is always possible (the desk has room for everything). So:
+
+    - a relation no goal mentions need not be formed: its forming action is dominated by
+      ``place-on-desk`` (the target stays clear with a lower amount, which no precondition
+      or goal minds);
+    - a relation need not be broken unless it holds initially: forming it and breaking it
+      later is dominated by ``place-on-desk`` and ``pick``, which pass through more permissive
+      states and end in the same one.
+    """
+    goal_relations, initial_relations = set(goal_relations), set(initial_relations)
+    drop = {act for rel, act in FORMING_ACTION.items() if rel not in goal_relations}
+    drop |= {act for rel, act in BREAKING_ACTION.items() if rel not in initial_relations}
+    return [a for a in model.actions if a not in drop]
+
+
+def write_pddl(problem: ups.Problem):
+    """The (domain, problem) PDDL texts of a problem, and the writer (for its name mapping).
+
+    unified-planning's PDDLWriter writes both; the one addition here is that the problem
+    repeats the domain's ``(:requirements ...)`` (allowed by the PDDL grammar), so that a
+    parser reading the problem alone (the ``pddl`` package) knows that ``imply``, ``exists``
+    and ``forall`` are in use.
+    """
+    from unified_planning.io import PDDLWriter
+
+    writer = PDDLWriter(problem)
+    domain, text = writer.get_domain(), writer.get_problem()
+    req = re.search(r"\(:requirements[^)]*\)", domain)
+    dom = re.search(r"\(:domain [^)]*\)\n", text)
+    if req and dom:
+        text = text[: dom.end()] + " " + req.group(0) + "\n" + text[dom.end():]
+    return domain, text, writer
+
+
+def domain_pddl(costs: ActionCosts | None = None) -> str:
+    """The numeric domain alone (requirements as for a problem without goals)."""
+    return write_pddl(new_problem(build_model(costs), "knoxel"))[0]

@@ -1,0 +1,35 @@
+"""Planning parameters: the single place of their defaults."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+PlannerName = Literal["fast-downward", "fast-downward-opt", "enhsp", "symk"]
+
+
+class ActionCosts(BaseModel):
+    """Action costs (total-cost units). Moving between desks costs more than handling (4.2)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    move: int = Field(10, ge=0, description="move between two workdesks")
+    pick: int = Field(1, ge=0, description="pick an object (from the desk, a block, a pallet or a place)")
+    place: int = Field(1, ge=0, description="put the held object on a block, into a pallet, on the desk or at a place")
+
+
+class PlanningParams(BaseModel):
+    """Which planner, how long it may take, and what the actions cost."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    planner: PlannerName = Field(
+        "symk",
+        description="engine: fast-downward (LAMA-first), fast-downward-opt (A*/LM-cut), enhsp (numeric, GBFS/hadd), symk (optimal symbolic search)",
+    )
+    timeout: float = Field(60.0, gt=0, description="wall-clock limit of one planner call (s)")
+    diagnosis_timeout: float = Field(
+        20.0, gt=0, description="limit of each one-concept re-plan run to find the concept at fault (s)"
+    )
+    costs: ActionCosts = ActionCosts()

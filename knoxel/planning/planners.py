@@ -1,0 +1,175 @@
+"""Planner adapters through unified-planning's OneshotPlanner; every plan validated before return.
+
+Each planner gets the form of the task it handles well:
+
+============== ================= ============ =========================================
+knoxel name    UP engine         model form   goal form
+============== ================= ============ =========================================
+fast-downward  fast-downward     counting     quantified (FD compiles it to axioms)
+fast-downward- fast-downward-opt counting     grounded (A*/LM-cut has no axioms)
+opt
+enhsp          enhsp             numeric      grounded (ENHSP mishandles numeric
+                                              comparisons inside quantified implications)
+symk           symk-opt          counting     quantified (SymK supports axioms)
+============== ================= ============ =========================================
+
+The returned plan is mapped back to the numeric model (dropping the counting form's trailing
+count parameters) and validated with UP's PlanValidator against ``task.problem``: the numeric
+problem with the paper's quantified goals, the one written to problem.pddl.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+
+import pandas as pd
+import unified_planning.shortcuts as ups
+from unified_planning.engines import PlanGenerationResultStatus as Status
+from unified_planning.plans import ActionInstance, SequentialPlan
+
+from knoxel.planning.domain import ACTION_KIND
+from knoxel.planning.errors import PlanningError
+from knoxel.planning.goals import grounded
+from knoxel.planning.params import PlanningParams
+from knoxel.planning.task import PlanningTask
+
+ups.get_environment().credits_stream = None
+
+SOLVED = (Status.SOLVED_SATISFICING, Status.SOLVED_OPTIMALLY)
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """How one planner is called: the UP engine and the task form it is handed."""
+
+    engine: str
+    numeric: bool
+    ground_goals: bool
+    optimal: bool
+
+
+PLANNERS: dict[str, PlannerSpec] = {
+    "fast-downward": PlannerSpec("fast-downward", numeric=False, ground_goals=False, optimal=False),
+    "fast-downward-opt": PlannerSpec("fast-downward-opt", numeric=False, ground_goals=True, optimal=True),
+    "enhsp": PlannerSpec("enhsp", numeric=True, ground_goals=True, optimal=False),
+    "symk": PlannerSpec("symk-opt", numeric=False, ground_goals=False, optimal=True),
+}
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One planner call: status, the plan mapped to the numeric problem (if any), wall time."""
+
+    status: Status
+    plan: SequentialPlan | None
+    seconds: float
+    log: str
+
+
+def _literals_only(problem: ups.Problem) -> bool:
+    """Every goal is a conjunction of (negated) atoms."""
+    def literal(g) -> bool:
+        return g.is_fluent_exp() or (g.is_not() and g.arg(0).is_fluent_exp())
+
+    return all(all(literal(a) for a in (g.args if g.is_and() else [g])) for g in problem.goals)
+
+
+def _engine(spec: PlannerSpec, problem: ups.Problem):
+    if spec.engine == "fast-downward-opt" and _literals_only(problem):
+        # up-fast-downward's optimal engine moves the goal into the precondition of an extra
+        # action, to keep disjunctive goals free of axioms. With a goal of literals only that
+        # is not needed, and harmful: FD expands each negated literal of a multi-valued
+        # variable into a disjunction (3^10 copies of that action in experiment 2). So call
+        # the same A*/LM-cut search on the task as it is.
+        return ups.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": "astar(lmcut())"})
+    return ups.OneshotPlanner(name=spec.engine)
+
+
+def _run(task: PlanningTask, planner: str, timeout: float, concepts: list[int] | None = None) -> Attempt:
+    spec = PLANNERS[planner]
+    problem, _ = task.variant(spec.numeric, spec.ground_goals, concepts)
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        # ENHSP's declared problem kind does not cover every goal feature: UP warns, it works.
+        warnings.filterwarnings("ignore", message="We cannot establish whether")
+        with _engine(spec, problem) as engine:
+            result = engine.solve(problem, timeout=timeout)
+    seconds = time.perf_counter() - start
+    log = "\n".join(m.message for m in (result.log_messages or []))
+    plan = None
+    if result.status in SOLVED and result.plan is not None:
+        plan = _to_numeric(task, result.plan)
+    return Attempt(result.status, plan, seconds, log)
+
+
+def _to_numeric(task: PlanningTask, plan: SequentialPlan) -> SequentialPlan:
+    """The same plan over the numeric problem's actions and objects."""
+    out = []
+    for ai in plan.actions:
+        name = ai.action.name
+        action = task.problem.action(name)
+        args = [task.problem.object(p.object().name) for p in ai.actual_parameters[: task.model.arity[name]]]
+        out.append(ActionInstance(action, args))
+    return SequentialPlan(out)
+
+
+def _reason(status: Status, planner: str, timeout: float) -> str:
+    if status == Status.TIMEOUT:
+        return f"{planner} timed out after {timeout:g} s"
+    if status in (Status.UNSOLVABLE_PROVEN, Status.UNSOLVABLE_INCOMPLETELY):
+        return f"{planner} found the goal unsolvable ({status.name})"
+    return f"{planner} failed ({status.name})"
+
+
+def _culprits(task: PlanningTask, planner: str, timeout: float) -> tuple[list[int], str]:
+    """The concepts whose goal alone cannot be planned; all of them if each alone can."""
+    ids = task.concept_ids
+    if len(ids) == 1:
+        return ids, "its goal cannot be planned"
+    alone = [c for c in ids if _run(task, planner, timeout, [c]).plan is None]
+    if alone:
+        return alone, "its goal alone cannot be planned" if len(alone) == 1 else "each of their goals alone cannot be planned"
+    return ids, "each goal can be planned alone, but not all together"
+
+
+def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFrame:
+    """A validated plan for the task as a ``schemas.planning.Plan`` table.
+
+    ``params`` (default: the task's) selects the planner and its time limits; the action costs
+    are the task's. Raises ``PlanningError`` naming the concept(s) at fault when a goal is false in every
+    state (a source with no possible target), when the planner fails, times out or proves the
+    goal unsolvable (the culprits are found by re-planning each concept's goal alone), or
+    when a returned plan does not validate.
+    """
+    params = params or task.params
+    planner = params.planner
+    if planner not in PLANNERS:
+        raise ValueError(f"unknown planner {planner!r} (one of {sorted(PLANNERS)})")
+    if params.costs != task.params.costs:
+        raise ValueError("action costs are part of the task: build the task with these costs")
+    # A grounded goal that simplifies to false needs no planner to be refuted.
+    _, po = task.variant(True, True, [])
+    false = [g.concept_id for g in task.goals if grounded(g, po, task.state).is_false()]
+    if false:
+        raise PlanningError(false, "no object satisfies the target properties for every source object: the goal is false in every state")
+
+    attempt = _run(task, planner, params.timeout)
+    if attempt.plan is None:
+        culprits, why = _culprits(task, planner, params.diagnosis_timeout)
+        raise PlanningError(culprits, f"{_reason(attempt.status, planner, params.timeout)}; {why}")
+
+    with ups.PlanValidator(problem_kind=task.problem.kind, plan_kind=attempt.plan.kind) as validator:
+        check = validator.validate(task.problem, attempt.plan)
+    if not check.status.name == "VALID":
+        raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {check.reason}")
+    return plan_table(task, attempt.plan, planner, attempt.seconds)
+
+
+def plan_table(task: PlanningTask, plan: SequentialPlan, planner: str, seconds: float) -> pd.DataFrame:
+    costs = task.params.costs.model_dump()
+    rows = [dict(step=i, action=ai.action.name, arguments=[str(p.object().name) for p in ai.actual_parameters],
+                 cost=float(costs[ACTION_KIND[ai.action.name]]), planner=planner, planning_time=float(seconds))
+            for i, ai in enumerate(plan.actions)]
+    return pd.DataFrame(rows, columns=["step", "action", "arguments", "cost", "planner", "planning_time"])

@@ -1,0 +1,54 @@
+"""Stage `execute`: the learning robot carries out the plan in the simulated reproduction.
+
+After every step it looks with its own noisy camera and checks the step's effect; when an
+effect did not happen it re-perceives and replans (the same planning code as stage `plan`).
+"""
+
+from knoxel.scenario import scenario_fingerprint
+from tasks import problem as problem_stage
+from tasks._stage import RunSpec, Stage, StageContext
+
+
+def params(spec: RunSpec) -> dict:
+    s = scenario_fingerprint(spec.scenario)
+    reproduction = {k: v for k, v in s["reproduction"].items() if k != "expect"}
+    return {
+        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
+        "sim": spec.config.section_dict("sim"), "execution": spec.config.section_dict("execution"),
+        **problem_stage.params(spec),
+    }
+
+
+def run(ctx: StageContext) -> dict:
+    from knoxel.execution import execute_plan, scene_png
+    from knoxel.planning.planners import solve
+    from knoxel.planning.task import build_task
+    from knoxel.sim import build_reproduction, derive_seed
+
+    p = ctx.params
+    concepts = ctx.load("concepts")
+
+    def replan(scene, robot_desk, holding):
+        task = build_task(scene, concepts, robot_desk, ctx.config.planning, desk_origins=p["desk_origins"], name=p["name"])
+        return solve(task, ctx.config.planning)
+
+    world = build_reproduction(ctx.scenario, ctx.config.sim)
+    try:
+        before = scene_png(world)
+        result = execute_plan(world, world.robot, ctx.load("plan"), replan, ctx.config.execution,
+                              sigma=p["vision"]["sigma"], seed=derive_seed(p["seed"], "execute"), fps=p["vision"]["fps"])
+        after = scene_png(world)
+    finally:
+        world.close()
+    return {
+        "execution_log": result.log, "final_scene": result.final_scene, "final_truth": result.final_truth,
+        "scene_before": before, "scene_after": after,
+    }
+
+
+STAGE = Stage(
+    name="execute", inputs=("plan", "concepts"), params=params, run=run, reads_scenario=True,
+    code=("knoxel.execution.executor", "knoxel.execution.render", "knoxel.sim.robot", "knoxel.sim.world",
+          "knoxel.sim.reproduction", "knoxel.planning.planners", "knoxel.planning.task"),
+    description="the learning robot executes the plan, checking each effect by perception, replanning",
+)

@@ -1,0 +1,26 @@
+"""Stage `outcome`: the goal judged on the robot's final perception and on the simulator's truth."""
+
+from tasks import problem as problem_stage
+from tasks._stage import RunSpec, Stage, StageContext
+
+
+def params(spec: RunSpec) -> dict:
+    return problem_stage.params(spec)
+
+
+def run(ctx: StageContext) -> dict:
+    from knoxel.outcome import outcome
+
+    p = ctx.params
+    record = outcome(ctx.load("final_scene"), ctx.load("final_truth"), ctx.load("concepts"), ctx.load("goals"),
+                     ctx.load("plan"), ctx.load("execution_log"), p["robot_desk"], ctx.config.planning,
+                     p["desk_origins"])
+    return {"outcome": record}
+
+
+STAGE = Stage(
+    name="outcome", inputs=("final_scene", "final_truth", "concepts", "goals", "plan", "execution_log"),
+    params=params, run=run, reads_truth=True,
+    code=("knoxel.outcome", "knoxel.planning.task", "knoxel.planning.goals", "knoxel.relations"),
+    description="goal satisfied (perceived and true), relations, plan figures",
+)

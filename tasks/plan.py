@@ -1,0 +1,25 @@
+"""Stage `plan`: a real planner through unified-planning; the plan is validated before it is kept."""
+
+from knoxel.errors import StageError
+from tasks import problem as problem_stage
+from tasks._stage import RunSpec, Stage, StageContext
+
+
+def params(spec: RunSpec) -> dict:
+    return problem_stage.params(spec)
+
+
+def run(ctx: StageContext) -> dict:
+    from knoxel.planning.planners import solve
+
+    task = problem_stage.build(ctx)
+    if task.problem_pddl != ctx.load("problem"):
+        raise StageError("plan", "the stored problem.pddl is not the one its inputs give; rerun stage problem")
+    return {"plan": solve(task, ctx.config.planning)}
+
+
+STAGE = Stage(
+    name="plan", inputs=("scene", "concepts", "problem", "domain"), params=params, run=run,
+    code=problem_stage.STAGE.code + ("knoxel.planning.planners", "tasks.problem"),
+    description="plan with the chosen planner and validate the plan against domain and problem",
+)
