@@ -150,3 +150,9 @@ outcome:
   filepath: outcome.json
   metadata: {knoxel: {stage: outcome, format: json,
     description: "whether the learned goal holds, by perception and by the simulator's truth"}}
+
+sweep:
+  type: pandas.ParquetDataset
+  filepath: sweep.parquet
+  metadata: {knoxel: {stage: sweep, schema: sweep,
+    description: "a regression sweep: one row per scenario and seed, judged by SCENARIOS.md"}}

@@ -222,7 +222,7 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), dat
             started = time.time()
             trace = run_flow(spec)
             out.print(_stage_table(trace, f"{scenario}  (data: {target}, {time.time() - started:.0f} s)"))
-            views.summary(spec.store, trace).print(out)
+            views.summary(spec.store, trace, spec.scenario.reproduction.expect).print(out)
         except (KnoxelError, Exception) as e:  # noqa: BLE001
             failed = True
             if debug:
@@ -230,6 +230,11 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), dat
             err.print(f"knoxel: {scenario}: {e.line() if isinstance(e, KnoxelError) else e}", markup=False)
     if failed:
         raise typer.Exit(1)
+
+
+from knoxel.commands import register_all  # noqa: E402
+
+register_all(app)
 
 
 def main() -> None:  # pragma: no cover - console entry

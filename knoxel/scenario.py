@@ -47,6 +47,8 @@ class _Strict(BaseModel):
 class Vision(_Strict):
     fps: float = Field(30.0, gt=0, le=1000, description="camera frame rate (Hz)")
     sigma: float = Field(0.0033, ge=0, le=0.1, description="position noise std dev per axis (m), eq. (2)")
+    # An extension of the contract (optional): frames the camera loses, at random.
+    drop_rate: float = Field(0.0, ge=0, lt=1, description="fraction of camera frames lost at random")
 
 
 class Desk(_Strict):
@@ -158,7 +160,7 @@ class Demonstration(_Strict):
 class ExpectedConcept(BaseModel):
     model_config = ConfigDict(extra="allow", frozen=True)
     source: dict[str, str]
-    target: dict[str, str]
+    target: dict[str, Union[str, Vec2]]  # an "at" concept's target is {place: [x, y]}
     relation: str
 
     @field_validator("relation", mode="before")

@@ -102,18 +102,24 @@ def outcome(store: Store, ref: ArtifactRef) -> View:
     return View(f"{ref}  outcome of the reproduction", store.load(ref))
 
 
-def summary(store: Store, trace) -> View:
-    """The per-scenario summary `knoxel demo` prints: concepts, formula, plan, goal."""
-    recs: list[dict[str, Any]] = []
-    if "concepts" in trace.refs:
-        for c in concepts(store, trace.refs["concepts"]).records:
-            recs.append({"concept": c["words"], "formula": c["formula"] or "-"})
-    result = {}
-    if "outcome" in trace.refs:
-        result = store.load(trace.refs["outcome"])
-    note = ""
+def summary(store: Store, trace, expect=None) -> View:
+    """The per-scenario summary `knoxel demo` prints: concepts, formula, plan, goal, verdict.
+
+    With ``expect`` (the scenario's evaluation block) the run is also judged by SCENARIOS.md.
+    """
+    learned = concepts(store, trace.refs["concepts"]).records if "concepts" in trace.refs else []
+    recs = [{"concept": c["words"], "relation": c["relation"], "formula": c["formula"] or "-"} for c in learned]
+    result = store.load(trace.refs["outcome"]) if "outcome" in trace.refs else {}
+    lines = []
     if result:
-        note = (f"plan: {result.get('plan_length')} steps, cost {result.get('plan_cost')} ({result.get('planner')});  "
-                f"goal satisfied: perceived {result.get('goal_satisfied')}, true {result.get('goal_satisfied_truth')};  "
-                f"relations {result.get('relations')}")
-    return View("summary", recs, ["concept", "formula"], note=note)
+        lines.append(f"plan: {result.get('plan_length')} steps, cost {result.get('plan_cost'):g} ({result.get('planner')}), "
+                     f"{result.get('replans')} replans;  goal satisfied: perceived {result.get('goal_satisfied')}, "
+                     f"true {result.get('goal_satisfied_truth')};  relations {result.get('relations')}")
+    if expect is not None:
+        from knoxel.judge import judge
+
+        verdict = judge(learned, result, expect)
+        failed = [k for k, v in verdict.items() if k != "passed" and not v]
+        lines.append("PASS by the judging rule of SCENARIOS.md" if verdict["passed"]
+                     else f"FAIL by the judging rule: {', '.join(failed)}")
+    return View("summary", recs, ["concept", "relation", "formula"], note="\n".join(lines))

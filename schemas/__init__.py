@@ -12,6 +12,7 @@ from schemas.knoxels import Knoxels, PROPERTIES, RELATION_DIMENSIONS
 from schemas.learning import Projections, Memberships, Clusters, Concepts
 from schemas.planning import Goals, Plan
 from schemas.execution import ExecutionLog
+from schemas.sweep import Sweep
 
 SCHEMAS = {
     "frames": Frames,
@@ -29,6 +30,7 @@ SCHEMAS = {
     "goals": Goals,
     "plan": Plan,
     "execution_log": ExecutionLog,
+    "sweep": Sweep,
 }
 
 __all__ = ["SCHEMAS", "PROPERTIES", "RELATION_DIMENSIONS", *[m.__name__ for m in SCHEMAS.values()]]

@@ -42,10 +42,12 @@ class RunSpec(BaseModel):
     scenario_path: str
     data_dir: str
     overrides: dict[str, Any] = {}
+    seed: int | None = None  # replaces the scenario's seed (regression sweeps over seeds)
 
     @cached_property
     def scenario(self) -> Scenario:
-        return load_scenario(self.scenario_path)
+        scenario = load_scenario(self.scenario_path)
+        return scenario if self.seed is None else scenario.model_copy(update={"seed": self.seed})
 
     @cached_property
     def config(self) -> Config:

@@ -4,13 +4,14 @@ from tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
-    return {"sigma": spec.scenario.vision.sigma, "seed": spec.scenario.seed}
+    v = spec.scenario.vision
+    return {"sigma": v.sigma, "drop_rate": v.drop_rate, "seed": spec.scenario.seed}
 
 
 def run(ctx: StageContext) -> dict:
     from knoxel.sim.camera import observe
 
-    return {"frames": observe(ctx.load("true_poses"), ctx.params["sigma"], ctx.params["seed"])}
+    return {"frames": observe(ctx.load("true_poses"), ctx.params["sigma"], ctx.params["seed"], ctx.params["drop_rate"])}
 
 
 STAGE = Stage(

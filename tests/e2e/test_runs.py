@@ -1,0 +1,88 @@
+"""End to end through the real CLI, Prefect server, simulator and planners; judged by SCENARIOS.md."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from knoxel.judge import judge
+from knoxel.scenario import load_scenario
+from knoxel.store import Store
+from tests.conftest import SCENARIOS, knoxel_cli
+
+pytestmark = pytest.mark.slow
+
+SCENARIO_NAMES = ["experiment1", "experiment2", "tower4", "distractor", "place"]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory, prefect_server):
+    root = tmp_path_factory.mktemp("e2e")
+    out = {}
+    for name in SCENARIO_NAMES:
+        data = root / name
+        r = knoxel_cli("run", SCENARIOS / f"{name}.yaml", "--data", data)
+        out[name] = (data, r)
+    return out
+
+
+@pytest.mark.parametrize("name", SCENARIO_NAMES)
+def test_run_passes_by_the_judging_rule(runs, name):
+    data, r = runs[name]
+    assert r.returncode == 0, r.stderr + r.stdout[-2000:]
+    concepts = json.loads(knoxel_cli("show", "concepts", "--data", data, "--json").stdout)
+    outcome = json.loads(knoxel_cli("show", "outcome", "--data", data, "--json").stdout)
+    for c in concepts:
+        assert {"source", "target", "relation", "formula"} <= set(c) and c["formula"] in ("F3", "F4")
+    for key in ("goal_satisfied", "goal_satisfied_truth", "relations", "plan_length", "plan_cost", "planner"):
+        assert key in outcome
+    verdict = judge(concepts, outcome, load_scenario(SCENARIOS / f"{name}.yaml").reproduction.expect)
+    assert verdict["passed"], (verdict, concepts, outcome)
+
+
+def test_experiment2_fills_both_pallets_from_both_desks(runs):
+    data, r = runs["experiment2"]
+    assert r.returncode == 0, r.stderr
+    store = Store(data)
+    concepts = json.loads(knoxel_cli("show", "concepts", "--data", data, "--json").stdout)
+    assert [c["formula"] for c in concepts] == ["F4", "F4"]
+    plan = store.load(store.current("plan"))
+    places = plan[plan.action == "place-in"]
+    assert len(places) == 8
+    truth = store.load(store.current("final_truth"))
+    log = store.load(store.current("execution_log"))
+    assert log["observed"].all()
+    picked_from = {args[1] for a, args in zip(plan.action, plan.arguments) if a.startswith("pick")}
+    assert {"desk1", "desk2"} <= picked_from, plan
+    # by the simulator's truth: four objects of the right shape inside each pallet
+    from knoxel.relations import classify, relation_features
+
+    t = truth.set_index("object_id")
+    for pallet, shape in (("bright_pallet_a", "cube"), ("dark_pallet_b", "cylinder")):
+        inside = []
+        for oid, row in t.iterrows():
+            if row.shape == "pallet":
+                continue
+            f = relation_features([row.x, row.y, row.z], [row.size_x, row.size_y, row.size_z],
+                                  [t.loc[pallet].x, t.loc[pallet].y, t.loc[pallet].z],
+                                  [t.loc[pallet].size_x, t.loc[pallet].size_y, t.loc[pallet].size_z])
+            if classify(f)[0][0] == "in":
+                inside.append(row.shape)
+        assert inside == [shape] * 4, (pallet, inside)
+
+
+def test_rerun_is_cached_end_to_end(runs):
+    data, _ = runs["experiment1"]
+    again = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data)
+    assert again.returncode == 0, again.stderr
+    rows = [l for l in again.stdout.splitlines() if "│" in l and ("Completed" in l or "Cached" in l)]
+    assert rows and all("Cached" in l for l in rows), again.stdout
+
+
+def test_show_tables_read_well(runs):
+    data, _ = runs["experiment1"]
+    shown = knoxel_cli("show", "concepts", "--data", data)
+    assert "Put every yellow object on a green object." in shown.stdout
+    knoxels = json.loads(knoxel_cli("show", "knoxels", "--data", data, "--json").stdout)
+    df = pd.DataFrame(knoxels)
+    assert {"src_color", "tgt_color", "dx", "gap_z", "ix"} <= set(df.columns)

@@ -1,0 +1,42 @@
+"""Issue criterion: the paper scenarios are learned 10 of 10 over seeds 1..10 on the real simulator.
+
+The seed drives every random draw (the demonstrator's placement jitter, the camera noise).
+The chain is the pipeline's own code without Prefect: simulate -> camera -> keyframes ->
+knoxels -> learn. Judged by SCENARIOS.md against ``expect``, which only this test reads.
+"""
+
+import json
+
+import pytest
+
+from knoxel.judge import one_to_one
+from knoxel.keyframes import KeyframeParams, extract_keyframes
+from knoxel.knoxels import build_knoxels, desk_origins
+from knoxel.learn import learn
+from knoxel.scenario import load_scenario
+from knoxel.sim import SimParams, observe, simulate_demonstrations
+from tests.conftest import SCENARIOS
+
+pytestmark = pytest.mark.slow
+
+
+def learned_concepts(scenario):
+    record = simulate_demonstrations(scenario)
+    frames = observe(record.true_poses, scenario.vision.sigma, scenario.seed)
+    _, keyframes = extract_keyframes(frames, KeyframeParams())
+    knoxels = build_knoxels(keyframes, record.objects, desk_origins(scenario.desks, SimParams().desk_height))
+    concepts = learn(knoxels).concepts
+    return [{"relation": r.relation, "source": json.loads(r.source), "target": json.loads(r.target)}
+            for r in concepts.itertuples()]
+
+
+@pytest.mark.parametrize("name", ["experiment1", "experiment2"])
+def test_ten_of_ten_seeds(name):
+    base = load_scenario(SCENARIOS / f"{name}.yaml")
+    expected = [c.model_dump() for c in base.reproduction.expect.concepts]
+    failures = {}
+    for seed in range(1, 11):
+        learned = learned_concepts(base.model_copy(update={"seed": seed}))
+        if not one_to_one(learned, expected):
+            failures[seed] = learned
+    assert not failures, failures
