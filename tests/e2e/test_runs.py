@@ -61,13 +61,13 @@ def test_experiment2_fills_both_pallets_from_both_desks(runs):
     for pallet, shape in (("bright_pallet_a", "cube"), ("dark_pallet_b", "cylinder")):
         inside = []
         for oid, row in t.iterrows():
-            if row.shape == "pallet":
+            if row["shape"] == "pallet":
                 continue
             f = relation_features([row.x, row.y, row.z], [row.size_x, row.size_y, row.size_z],
                                   [t.loc[pallet].x, t.loc[pallet].y, t.loc[pallet].z],
                                   [t.loc[pallet].size_x, t.loc[pallet].size_y, t.loc[pallet].size_z])
             if classify(f)[0][0] == "in":
-                inside.append(row.shape)
+                inside.append(row["shape"])
         assert inside == [shape] * 4, (pallet, inside)
 
 
