@@ -65,16 +65,19 @@ def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
     return RunSpec(scenario_path=str(scenario), data_dir=str(data), overrides=overrides)
 
 
-def _stage_table(trace, title: str) -> Table:
+def _stage_table(trace, title: str, outputs: bool = True) -> Table:
     t = Table(title=title, title_justify="left")
     t.add_column("stage")
     t.add_column("state")
     t.add_column("seconds", justify="right")
-    t.add_column("outputs")
+    if outputs:
+        t.add_column("outputs")
     styles = {"Completed": "green", "Cached": "cyan", "Failed": "red", "Skipped": "dim"}
     for r in trace.results:
-        outs = ", ".join(str(ref) for ref in r.outputs.values()) or r.message
-        t.add_row(r.stage, f"[{styles.get(r.state, '')}]{r.state}[/]", f"{r.seconds:.1f}", outs)
+        row = [r.stage, f"[{styles.get(r.state, '')}]{r.state}[/]", f"{r.seconds:.1f}"]
+        if outputs:
+            row.append(", ".join(str(ref) for ref in r.outputs.values()) or r.message)
+        t.add_row(*row)
     return t
 
 
@@ -221,7 +224,7 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), dat
 
             started = time.time()
             trace = run_flow(spec)
-            out.print(_stage_table(trace, f"{scenario}  (data: {target}, {time.time() - started:.0f} s)"))
+            out.print(_stage_table(trace, f"{scenario}  (data: {target}, {time.time() - started:.0f} s)", outputs=False))
             views.summary(spec.store, trace, spec.scenario.reproduction.expect).print(out)
         except (KnoxelError, Exception) as e:  # noqa: BLE001
             failed = True

@@ -86,3 +86,16 @@ def test_show_tables_read_well(runs):
     knoxels = json.loads(knoxel_cli("show", "knoxels", "--data", data, "--json").stdout)
     df = pd.DataFrame(knoxels)
     assert {"src_color", "tgt_color", "dx", "gap_z", "ix"} <= set(df.columns)
+
+
+def test_planner_failure_names_the_concept_and_keeps_earlier_artifacts(runs):
+    data, _ = runs["experiment1"]
+    before = {name: knoxel_cli("versions", name, "--data", data).stdout for name in ("concepts", "problem")}
+    r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data, "--set", "planning.timeout=0.001",
+                   "--set", "planning.diagnosis_timeout=0.001")
+    assert r.returncode != 0
+    line = r.stderr.strip()
+    assert "\n" not in line and "stage plan" in line and "concept" in line, line
+    for name, listing in before.items():  # nothing before the plan was lost or rewritten
+        assert knoxel_cli("versions", name, "--data", data).stdout == listing
+    assert knoxel_cli("show", "concepts", "--data", data, "--json").returncode == 0
