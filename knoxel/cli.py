@@ -123,6 +123,8 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
                 raise InputError(f"--version {item}: expected INPUT=VERSION with INPUT one of "
                                  f"{', '.join(STAGES[name].inputs) or '(none)'}")
             pins[art] = v
+        for art in STAGES[name].inputs:  # a missing or unknown version fails here, before any flow run
+            spec.store.current(art, pins.get(art))
         from flows.run import stage as stage_flow
 
         trace = stage_flow(spec, name, pins)

@@ -22,6 +22,8 @@ DEFAULTS = {
     "KEDRO_DISABLE_TELEMETRY": "true",
     # knoxel prints its own stage table; Prefect's per-task INFO lines would drown it.
     "PREFECT_LOGGING_LEVEL": "ERROR",
+    # Loggers outside prefect.* (the EventsWorker's "still processing" at exit) use the root level.
+    "PREFECT_LOGGING_ROOT_LEVEL": "ERROR",
     # A failing stage is reported by knoxel as one line; Prefect's tracebacks are for --debug.
     "PREFECT_LOGGING_LOGGERS_PREFECT_FLOW_RUNS_LEVEL": "CRITICAL",
     "PREFECT_LOGGING_LOGGERS_PREFECT_TASK_RUNS_LEVEL": "CRITICAL",

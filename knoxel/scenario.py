@@ -41,7 +41,7 @@ OVERLAP_TOLERANCE = 0.002
 
 class _Strict(BaseModel):
     # Unknown keys are errors: a misspelt optional key would otherwise be silently ignored.
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Vision(_Strict):
@@ -283,12 +283,14 @@ def _check_steps(demo: Demonstration, desk: Desk, where: str) -> None:
 def _format_loc(loc: tuple[Any, ...]) -> str:
     out = ""
     for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        elif part in ("Stack", "Put", "Move", "function-after[_shape_rules(), SceneObject]"):
+        if part in ("Stack", "Put", "Move", "function-after[_shape_rules(), SceneObject]"):
             continue
-        else:
-            out += ("." if out else "") + str(part)
+        if isinstance(part, int) and not isinstance(part, bool):
+            out += f"[{part}]"
+        elif isinstance(part, str) and re.fullmatch(r"[A-Za-z0-9_-]+", part):
+            out += ("." if out else "") + part
+        else:  # a key the user wrote with odd characters: quoted, so the error stays one line
+            out += ("." if out else "") + repr(part)
     return out or "(top level)"
 
 
@@ -297,7 +299,10 @@ def _first_error(err: ValidationError) -> tuple[str, str]:
     ctx_err = (e.get("ctx") or {}).get("error")
     if isinstance(ctx_err, _KeyFault):
         return ctx_err.path, ctx_err.message
-    loc = tuple(p for p in e["loc"] if not (isinstance(p, str) and ("[" in p or p in ("float", "list[float]", "int"))))
+    # pydantic's own loc parts (union members such as "float" or "list[float]") are not keys,
+    # but a key the user wrote is: drop the union members only where the error is not about a key
+    internal = e["type"] not in ("extra_forbidden", "missing")
+    loc = tuple(p for p in e["loc"] if not (internal and isinstance(p, str) and ("[" in p or p in ("float", "list[float]", "int"))))
     msg = e["msg"].removeprefix("Value error, ")
     if e["type"] == "missing":
         msg = "required key is missing"
@@ -308,9 +313,25 @@ def _first_error(err: ValidationError) -> tuple[str, str]:
     return _format_loc(loc), msg
 
 
+def _non_string_key(node: Any, path: tuple = ()) -> tuple | None:
+    """The key path of the first mapping key that is not a string, if any."""
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for k, v in items:
+        if isinstance(node, dict) and not isinstance(k, str):
+            return path + (k,)
+        found = _non_string_key(v, path + (k,))
+        if found is not None:
+            return found
+    return None
+
+
 def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(source, "(top level)", "a scenario is a YAML mapping")
+    bad = _non_string_key(data)
+    if bad is not None:
+        raise ScenarioError(source, _format_loc(bad), f"key {bad[-1]!r} is not a string "
+                            "(YAML reads unquoted yes/no/on/off as booleans: quote the key)")
     try:
         return Scenario.model_validate(data)
     except ValidationError as err:
@@ -338,5 +359,3 @@ def scenario_fingerprint(scenario: Scenario) -> dict[str, Any]:
     """The scenario as plain data (aliases as in the file), for cache keys and manifests."""
     return scenario.model_dump(mode="json", by_alias=True)
 
-
-_ = re  # re is kept for pattern reuse by callers

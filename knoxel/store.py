@@ -157,11 +157,31 @@ class Store:
 
     # -- versions -----------------------------------------------------------------------
     def versions(self, name: str) -> list[str]:
-        """Complete versions of an artifact, oldest first."""
+        """Complete versions of an artifact, oldest first.
+
+        A version is complete when its manifest is there *and* so are the manifests of the
+        other outputs of the same stage run: a run killed between publishing two outputs
+        shows none of them.
+        """
         d = self.artifact_dir(name)
         if not d.is_dir():
             return []
-        return sorted(v.name for v in d.iterdir() if (v / MANIFEST).is_file())
+        out = []
+        for v in sorted(p.name for p in d.iterdir() if (p / MANIFEST).is_file()):
+            try:
+                siblings = json.loads((d / v / MANIFEST).read_text()).get("outputs", [name])
+            except ValueError:
+                continue
+            if all((self.artifact_dir(o) / v / MANIFEST).is_file() for o in siblings if o in self.catalog.entries):
+                out.append(v)
+        return out
+
+    def intact(self, ref: ArtifactRef) -> bool:
+        """The version's file still has the checksum its manifest recorded."""
+        try:
+            return self.file(ref).is_file() and _sha256(self.file(ref)) == self.manifest(ref).get("checksum")
+        except ArtifactError:
+            return False
 
     def latest(self, name: str) -> ArtifactRef | None:
         vs = self.versions(name)
@@ -294,8 +314,10 @@ class Store:
                     continue
             except ArtifactError:
                 continue
-            if all(version in self.versions(n) for n in names):
-                return {n: ArtifactRef(name=n, version=version) for n in names}
+            refs = {n: ArtifactRef(name=n, version=version) for n in names}
+            # A damaged output is no cache hit: rerunning the stage is how it is repaired.
+            if all(version in self.versions(n) and self.intact(r) for n, r in refs.items()):
+                return refs
         return None
 
     # -- runs -------------------------------------------------------------------------
