@@ -22,8 +22,8 @@ import inspect
 import json
 import time
 import uuid
-from dataclasses import dataclass, field
-from functools import cached_property
+from dataclasses import dataclass
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any, Callable
 
@@ -100,7 +100,6 @@ class Stage:
     reads_scenario: bool = False
     reads_truth: bool = False
     description: str = ""
-    _code_version: list = field(default_factory=list, compare=False, repr=False)
 
     @property
     def outputs(self) -> list[str]:
@@ -110,13 +109,7 @@ class Stage:
 
     def code_version(self) -> str:
         """A hash of the stage module's source and of the core modules it declares."""
-        if not self._code_version:
-            h = hashlib.sha256()
-            for mod_name in (self.run.__module__, *self.code):
-                mod = importlib.import_module(mod_name)
-                h.update(Path(inspect.getfile(mod)).read_bytes())
-            self._code_version.append(h.hexdigest()[:16])
-        return self._code_version[0]
+        return _source_hash((self.run.__module__, *self.code))
 
     def cache_key(self, spec: RunSpec, inputs: dict[str, ArtifactRef], params: dict[str, Any]) -> str:
         blob = json.dumps(
@@ -130,6 +123,14 @@ class Stage:
             default=str,
         )
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+
+@lru_cache(maxsize=None)
+def _source_hash(modules: tuple[str, ...]) -> str:
+    h = hashlib.sha256()
+    for name in modules:
+        h.update(Path(inspect.getfile(importlib.import_module(name))).read_bytes())
+    return h.hexdigest()[:16]
 
 
 class StageResult(BaseModel):
