@@ -16,7 +16,7 @@ true_poses:
 objects:
   type: pandas.ParquetDataset
   filepath: objects.parquet
-  metadata: {knoxel: {stage: simulate, schema: objects,
+  metadata: {knoxel: {stage: simulate, also_written_by: [import], schema: objects,
     description: "what the robot knows or perceives of each object per demonstration"}}
 
 demo_steps:
@@ -28,7 +28,7 @@ demo_steps:
 frames:
   type: pandas.ParquetDataset
   filepath: frames.parquet
-  metadata: {knoxel: {stage: camera, schema: frames,
+  metadata: {knoxel: {stage: camera, also_written_by: [import], schema: frames,
     description: "noisy object positions as the camera delivers them (eq. 2)"}}
 
 omus:

@@ -65,6 +65,11 @@ class Entry:
     schema: str | None
     description: str
     evaluation_only: bool
+    also_written_by: tuple[str, ...] = ()  # further (pseudo-)stages that write it: `import`
+
+    @property
+    def stages(self) -> tuple[str, ...]:
+        return (self.stage, *self.also_written_by)
 
     @property
     def filename(self) -> str:
@@ -96,6 +101,7 @@ class Catalog:
                 schema=meta.get("schema"),
                 description=meta.get("description", ""),
                 evaluation_only=bool(meta.get("evaluation_only", False)),
+                also_written_by=tuple(meta.get("also_written_by", ())),
             )
 
     def __getitem__(self, name: str) -> Entry:
@@ -108,7 +114,7 @@ class Catalog:
         return iter(self.entries.values())
 
     def written_by(self, stage: str) -> list[str]:
-        return [e.name for e in self if e.stage == stage]
+        return [e.name for e in self if stage in e.stages]
 
 
 def _sha256(path: Path) -> str:

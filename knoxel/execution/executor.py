@@ -45,6 +45,7 @@ import pandas as pd
 
 from knoxel.execution.params import ExecParams
 from knoxel.planning.problem import place_constant
+from knoxel.progress import progress
 from knoxel.relations import AT_CONTEXT, classify, relation_features
 from knoxel.sim import Robot, World, derive_seed, perceive_scene, true_scene
 
@@ -159,6 +160,7 @@ class _Executor:
         self.rows: list[dict] = []
         self.scene: pd.DataFrame | None = None
         self.left_out: set[str] = set()
+        self.advance = lambda steps=1, *, total=None: None  # a progress bar's, while run() runs
 
     # ------------------------------------------------------------------ perception
     def look(self, park: bool = True) -> pd.DataFrame:
@@ -341,6 +343,7 @@ class _Executor:
             if not seen:
                 notes.append(f"effect not observed: {why}")
             self.log(attempt, step, action, args, t_start, seen, scene, "; ".join(notes))
+            self.advance()
             if not seen:
                 return False, f"attempt {attempt} step {step} ({action} {' '.join(args)}): {why}"
         return True, ""
@@ -377,6 +380,10 @@ class _Executor:
 
     # ------------------------------------------------------------------ the whole run
     def run(self, plan: pd.DataFrame) -> ExecutionResult:
+        with progress(len(plan), "executing the plan") as self.advance:
+            return self._run(plan)
+
+    def _run(self, plan: pd.DataFrame) -> ExecutionResult:
         self.look(park=True)
         attempt, replans, note = 0, 0, ""
         completed, failure = False, ""
@@ -404,6 +411,7 @@ class _Executor:
                 completed, failure = True, ""
                 break
             plan = new_plan
+            self.advance(0, total=len(self.rows) + len(new_plan))
         self.robot.park()
         self.world.settle(max_time=self.params.settle_time)  # the final scene is a scene at rest
         final = self.look(park=False)

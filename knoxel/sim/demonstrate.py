@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
+from knoxel.progress import progress
 from knoxel.scenario import Move, Put, Scenario, Stack
 from knoxel.sim.params import SimParams, derive_seed
 from knoxel.sim.robot import Robot, SkillResult
@@ -73,8 +74,11 @@ def run_step(robot: Robot, step) -> tuple[str, str, str | None, SkillResult, Ski
     return action, src, tgt, picked, placed
 
 
-def simulate_demonstration(scenario: Scenario, demo_index: int, params: SimParams | None = None) -> SimRecord:
-    """Simulate one demonstration in its own world; frames are sampled at the scenario's fps."""
+def simulate_demonstration(scenario: Scenario, demo_index: int, params: SimParams | None = None,
+                           advance=None) -> SimRecord:
+    """Simulate one demonstration in its own world; frames are sampled at the scenario's fps.
+
+    ``advance()``, if given, is called after each step (a progress bar, ``knoxel.progress``)."""
     params = params or SimParams()
     demo = scenario.demonstrations[demo_index]
     with build_demo_world(scenario, demo_index, params) as world:
@@ -94,6 +98,8 @@ def simulate_demonstration(scenario: Scenario, demo_index: int, params: SimParam
                 t_release=(placed.t_release if placed.t_release is not None else placed.t_end) - t_origin,
                 t_rest=(placed.t_rest if placed.t_rest is not None else placed.t_end) - t_origin,
                 succeeded=bool(picked) and bool(placed)))
+            if advance is not None:
+                advance()
         robot.park()
         world.wait(max(0.0, 1.5 - (world.time - max([r["t_rest"] + t_origin for r in step_rows], default=0))))
         world.wait(0.1)
@@ -104,7 +110,8 @@ def simulate_demonstration(scenario: Scenario, demo_index: int, params: SimParam
 
 def simulate_demonstrations(scenario: Scenario, params: SimParams | None = None) -> SimRecord:
     """Simulate every demonstration of ``scenario``, each from its own layout in a fresh world."""
-    records = [simulate_demonstration(scenario, i, params) for i in range(len(scenario.demonstrations))]
+    with progress(sum(len(d.steps) for d in scenario.demonstrations), "simulating demonstrations") as advance:
+        records = [simulate_demonstration(scenario, i, params, advance) for i in range(len(scenario.demonstrations))]
     return SimRecord(
         pd.concat([r.true_poses for r in records], ignore_index=True),
         pd.concat([r.objects for r in records], ignore_index=True),
