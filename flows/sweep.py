@@ -1,0 +1,217 @@
+"""Flow `sweep` (EVALUATION ONLY): each scenario for each seed as a full run, judged by SCENARIOS.md.
+
+Every run is the ``run`` flow of ``flows.run`` (the same stages, as a Prefect subflow named
+``<scenario>-seed-<n>``) with ``RunSpec(seed=n)``, in its own data dir
+``DATA/<scenario>/seed-<n>/`` so that ``knoxel show ... --data DATA/<scenario>/seed-<n>``
+shows what it learned. Each run is wrapped in one Prefect task, ``sweep-run``, which judges
+the run by ``knoxel.judge.judge`` against the scenario's ``expect`` block (evaluation only:
+the learner's stages never see it) and returns the run's row, a plain dict. A run that fails
+is a row with its one-line error; the sweep goes on. The rows become the ``sweep`` artifact,
+committed into ``DATA/``.
+
+Runners. ``sequential`` calls the runs one after another in the flow's own process.
+``dask`` submits the ``sweep-run`` tasks to Prefect's ``DaskTaskRunner`` (prefect-dask): a
+local cluster of two single-threaded worker processes, or the existing cluster at
+``address``. A task gets a fresh ``RunSpec`` (scenario path, data dir, overrides, seed: all
+plain and picklable) and returns a dict; pybullet worlds are made and closed inside the
+stage that needs them, so each worker process has its own physics clients and nothing
+pybullet-related crosses a process boundary. Inside a worker, the run is still the real
+``run`` flow with its Prefect stage tasks (Prefect 3 runs flows and tasks nested in a task),
+so caching is exactly that of ``knoxel run`` and every stage shows in the Prefect UI. That
+needs the workers to reach the same Prefect API as the sweep (``PREFECT_API_URL``): with
+Prefect's temporary server, each worker process would start a server of its own, so a dask
+sweep without ``PREFECT_API_URL`` hands its local workers the address of the temporary server
+the sweep itself runs on (``_shared_api``).
+"""
+
+import knoxel.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
+
+import contextlib
+import os
+import time
+import warnings
+from pathlib import Path
+from typing import Any, Iterator, Literal
+
+from prefect import flow, task
+from prefect.cache_policies import NO_CACHE
+
+from knoxel import sweep as helpers
+from knoxel.errors import InputError
+from knoxel.store import ArtifactRef, Store
+from tasks import RunSpec
+
+# Dask's own INFO lines (scheduler, nanny, worker start and stop) would drown knoxel's table;
+# set here, before distributed is imported, and inherited by local worker processes.
+os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+
+LOCAL_CLUSTER = {"n_workers": 2, "threads_per_worker": 1, "processes": True}
+
+
+def plan_runs(scenarios: list[str], seeds: list[int], data_dir: str,
+              overrides: dict[str, Any] | None = None) -> list[tuple[str, RunSpec]]:
+    """(scenario name, spec) of every run, scenario-major; bad input raises InputError/ScenarioError.
+
+    Checked before anything runs or is written: each scenario file, the overrides, that
+    there is at least one scenario and one seed, and that no two scenarios share a name
+    (their runs would share data dirs).
+    """
+    from knoxel.config import load_config
+    from knoxel.scenario import load_scenario
+
+    if not scenarios:
+        raise InputError("sweep: no scenario given")
+    if not seeds:
+        raise InputError("sweep: no seed given")
+    load_config(overrides or {})
+    names: dict[str, str] = {}
+    for path in scenarios:
+        name = load_scenario(path).name
+        if name in names and names[name] != str(path):
+            raise InputError(f"sweep: {path} and {names[name]} are both scenario {name!r}; "
+                             f"their runs would share {Path(data_dir) / name}")
+        names[name] = str(path)
+    root = Path(data_dir).resolve()
+    return [
+        (name, RunSpec(scenario_path=str(Path(path).resolve()), data_dir=str(helpers.run_dir(root, name, seed)),
+                       overrides=dict(overrides or {}), seed=int(seed)))
+        for name, path in names.items() for seed in dict.fromkeys(int(s) for s in seeds)
+    ]
+
+
+def _artifacts(spec: RunSpec, trace, records_before: int | None) -> tuple[dict[str, str], list[dict]]:
+    """The artifact versions and stage results of the run just made: its trace, else its record.
+
+    A failed run has no trace, but `run` still wrote its record (in a `finally`); it is used
+    only when it is new (more records than ``records_before``), never an earlier run's.
+    """
+    if trace is not None:
+        rec = trace.record()
+    else:
+        runs = Store(spec.data_dir).runs() if records_before is not None else []
+        rec = runs[-1] if len(runs) > (records_before or 0) else {}
+    return dict(rec.get("artifacts", {})), list(rec.get("stages", []))
+
+
+def judge_run(spec: RunSpec, name: str, trace=None, error: str = "", seconds: float = 0.0,
+              records_before: int | None = None) -> dict[str, Any]:
+    """The row of one run: what it learned, its outcome, the verdict by SCENARIOS.md."""
+    from knoxel import views
+    from knoxel.judge import judge
+
+    store = Store(spec.data_dir)
+    versions, stages = _artifacts(spec, trace, records_before)
+    learned: list[dict] = []
+    result: dict | None = None
+    try:
+        if "concepts" in versions:
+            learned = views.concepts(store, ArtifactRef(name="concepts", version=versions["concepts"])).records
+        if "outcome" in versions:
+            result = store.load(ArtifactRef(name="outcome", version=versions["outcome"]))
+    except Exception as e:  # noqa: BLE001 - a run whose artifacts cannot be read fails, with that line
+        error = error or f"judging: {helpers.one_line(e)}"
+    failed = [s["stage"] for s in stages if s.get("state") == "Failed"]
+    if error and failed and not error.startswith("stage "):
+        error = f"stage {failed[0]}: {error}"  # say where, as `knoxel run` does for a stage's own errors
+    if not error and result is None:
+        error = "the run wrote no outcome"
+    verdict = judge(learned, result, spec.scenario.reproduction.expect)
+    return helpers.row(scenario=name, scenario_path=spec.scenario_path, seed=spec.seed, data_dir=spec.data_dir,
+                       concepts=learned, outcome=result, verdict=verdict, stages=helpers.stage_seconds(stages),
+                       seconds=seconds, error=error)
+
+
+@task(name="sweep-run", task_run_name="{name}-seed-{spec.seed}", cache_policy=NO_CACHE, persist_result=False,
+      retries=0)
+def sweep_run(spec: RunSpec, name: str) -> dict[str, Any]:
+    """One full run of the sweep, judged; never raises for a failing run (the row has the error)."""
+    from flows.run import run as run_flow
+
+    started = time.time()
+    records_before = len(Store(spec.data_dir).runs())
+    trace, error = None, ""
+    try:
+        trace = run_flow.with_options(flow_run_name=f"{name}-seed-{spec.seed}")(spec)
+    except Exception as e:  # noqa: BLE001 - the sweep records it and goes on
+        error = helpers.one_line(e)
+    return judge_run(spec, name, trace, error, time.time() - started, records_before)
+
+
+def _dask_runner(address: str | None):
+    from prefect_dask import DaskTaskRunner
+
+    if address:
+        return DaskTaskRunner(address=address)
+    return DaskTaskRunner(cluster_kwargs=dict(LOCAL_CLUSTER))
+
+
+@contextlib.contextmanager
+def _shared_api() -> Iterator[None]:
+    """Make sure Dask workers report to the sweep's own Prefect API.
+
+    With ``PREFECT_API_URL`` set (a real server), nothing to do: worker processes inherit
+    it. Without it the sweep runs on Prefect's temporary server, which only this process
+    can reach; workers would each start one of their own (seconds each, over one SQLite
+    file). A local cluster's workers inherit the environment, so point them at the temporary
+    server this process already runs.
+    """
+    from prefect.settings import PREFECT_API_URL
+
+    if PREFECT_API_URL.value() or os.environ.get("PREFECT_API_URL"):
+        yield
+        return
+    from prefect.client.orchestration import get_client
+
+    with get_client(sync_client=True) as client:  # starts (or finds) the temporary server
+        url = str(client.api_url).rstrip("/")
+    old = os.environ.get("PREFECT_API_URL")
+    os.environ["PREFECT_API_URL"] = url
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("PREFECT_API_URL", None)
+        else:
+            os.environ["PREFECT_API_URL"] = old
+
+
+def _run_dask(runs: list[tuple[str, RunSpec]], address: str | None) -> list[dict[str, Any]]:
+    rows = []
+    with _shared_api(), warnings.catch_warnings(), _dask_runner(address) as runner:
+        warnings.filterwarnings("ignore", message="Port .* is already in use")  # the dashboard takes another
+        futures = [(name, spec, runner.submit(sweep_run, {"spec": spec, "name": name})) for name, spec in runs]
+        for name, spec, future in futures:
+            try:
+                rows.append(future.result())
+            except Exception as e:  # noqa: BLE001 - a crashed worker is a failed run, not a failed sweep
+                rows.append(judge_run(spec, name, None, f"worker: {helpers.one_line(e)}"))
+    return rows
+
+
+@flow(name="knoxel-sweep", log_prints=False, validate_parameters=True)
+def sweep(scenarios: list[str], seeds: list[int], data_dir: str,
+          runner: Literal["sequential", "dask"] = "sequential", address: str | None = None,
+          overrides: dict[str, Any] | None = None):
+    """Each scenario for each seed as a full run, judged; the ``sweep`` artifact in DATA; returns the table."""
+    helpers.check_runner(runner, address)
+    runs = plan_runs(scenarios, seeds, data_dir, overrides)
+    started = time.time()
+    if runner == "dask":
+        rows = _run_dask(runs, address)
+    else:
+        rows = [sweep_run(spec, name) for name, spec in runs]
+    df = helpers.table(rows)
+    manifest = {
+        "scenarios": [str(Path(s).resolve()) for s in scenarios],
+        "seeds": [int(s) for s in seeds],
+        "runner": runner,
+        "address": address,
+        "overrides": dict(overrides or {}),
+        "runs": len(df),
+        "passed": int(df["passed"].sum()),
+        "seconds": round(time.time() - started, 3),
+    }
+    refs = Store(data_dir).commit("sweep", {"sweep": df}, manifest)
+    df.attrs["version"] = refs["sweep"].version
+    df.attrs["seconds"] = manifest["seconds"]
+    return df

@@ -1,0 +1,139 @@
+"""`knoxel sweep` (a regression sweep over scenarios and seeds) and `knoxel serve` (the same, on a schedule).
+
+    knoxel sweep scenarios/experiment1.yaml --seeds 1..5 --data data/sweep [--runner dask [--address HOST:PORT]]
+    knoxel serve --cron "0 3 * * *" scenarios/experiment1.yaml --seeds 1..5 --data data/sweep --name nightly
+
+A sweep exits 0 when it ran through, whatever its runs' verdicts (the table says which
+passed); bad input (the seeds, the runner, a broken scenario, an unknown parameter) is one
+line on stderr and exit code 2, before anything runs or is written.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+
+SEEDS = typer.Option(..., "--seeds", help="seeds to run: A..B (inclusive), N, or a comma list of those")
+RUNNER = typer.Option("sequential", "--runner", help="sequential | dask (Prefect's DaskTaskRunner)")
+ADDRESS = typer.Option(None, "--address", help="with --runner dask: the scheduler of an existing Dask cluster "
+                                               "(tcp://HOST:PORT); default: a local cluster of two workers")
+
+
+def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address: Optional[str],
+            sets: Optional[list[str]]) -> dict[str, Any]:
+    """The sweep flow's parameters, checked (InputError / ScenarioError, exit 2) before anything runs."""
+    from knoxel import sweep as helpers
+    from knoxel.cli import _overrides
+    from knoxel.errors import InputError
+
+    from flows.sweep import plan_runs
+
+    helpers.check_runner(runner, address)
+    if runner == "dask":
+        try:
+            import prefect_dask  # noqa: F401
+        except ImportError:
+            raise InputError("--runner dask needs prefect-dask: pip install prefect-dask") from None
+    seed_list = helpers.parse_seeds(seeds)
+    overrides = _overrides(sets)
+    paths = [str(Path(s).resolve()) for s in scenarios]
+    data_dir = str(Path(data).resolve())
+    plan_runs(paths, seed_list, data_dir, overrides)
+    return {"scenarios": paths, "seeds": seed_list, "data_dir": data_dir, "runner": runner, "address": address,
+            "overrides": overrides}
+
+
+def sweep_table(df, title: str):
+    from rich.table import Table
+
+    from knoxel.sweep import VERDICT
+
+    t = Table(title=title, title_justify="left")
+    for c, j in (("scenario", "left"), ("seed", "right"), ("verdict", "left"), ("formulas", "left"),
+                 ("plan", "right"), ("seconds", "right"), ("data dir / what failed", "left")):
+        t.add_column(c, justify=j)
+    for r in df.itertuples():
+        if r.error:
+            verdict, note = "[red]ERROR[/]", r.error
+        elif r.passed:
+            verdict, note = "[green]PASS[/]", r.data_dir
+        else:
+            failed = [k for k in VERDICT if k != "passed" and not getattr(r, k)]
+            verdict, note = "[red]FAIL[/]", f"not: {', '.join(failed)}  ({r.data_dir})"
+        plan = "-" if r.plan_length != r.plan_length else f"{int(r.plan_length)} / {r.plan_cost:g}"
+        t.add_row(r.scenario, str(r.seed), verdict, r.formulas or "-", plan, f"{r.seconds:.1f}", note)
+    return t
+
+
+def register(app: typer.Typer) -> None:
+    from knoxel.cli import DATA, DEBUG, SET, _fail, err, out
+    from knoxel.errors import InputError, KnoxelError
+
+    @app.command()
+    def sweep(scenarios: list[Path] = typer.Argument(..., help="scenario files"), seeds: str = SEEDS,
+              data: Path = DATA, runner: str = RUNNER, address: Optional[str] = ADDRESS,
+              set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
+        """Run each SCENARIO for each seed (DATA/<scenario>/seed-<n>), judge each run, print the pass rates."""
+        try:
+            params = _inputs(scenarios, seeds, data, runner, address, set_)
+            from flows.sweep import sweep as sweep_flow
+            from knoxel.sweep import pass_rate_lines
+
+            df = sweep_flow(**params)
+            where = f"{runner}" + (f" at {address}" if address else "")
+            out.print(sweep_table(df, f"knoxel sweep  (data: {data}, runner: {where}, "
+                                      f"{df.attrs.get('seconds', 0):.0f} s)"))
+            for line in pass_rate_lines(df):
+                out.print(line, highlight=False, soft_wrap=True)
+            if df.attrs.get("version"):
+                out.print(f"sweep@{df.attrs['version']} in {data}  (knoxel show sweep --data {data})",
+                          highlight=False, soft_wrap=True)
+        except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
+            _fail(e, debug)
+
+    @app.command()
+    def serve(scenarios: list[Path] = typer.Argument(..., help="scenario files"),
+              cron: str = typer.Option(..., "--cron", help='when to sweep, a cron expression ("0 3 * * *": 03:00 daily)'),
+              seeds: str = SEEDS, data: Path = DATA,
+              name: str = typer.Option("regression", "--name", help="the deployment's name (knoxel-sweep/NAME)"),
+              runner: str = RUNNER, address: Optional[str] = ADDRESS,
+              set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
+        """Serve the sweep as a scheduled deployment on the Prefect server at PREFECT_API_URL (until Ctrl-C)."""
+        try:
+            from prefect.settings import PREFECT_API_URL
+
+            if not (os.environ.get("PREFECT_API_URL") or PREFECT_API_URL.value()):
+                raise InputError("serve needs a real Prefect server: set PREFECT_API_URL "
+                                 "(e.g. http://127.0.0.1:4200/api after `prefect server start`)")
+            if not name.strip():
+                raise InputError("--name: empty")
+            _check_cron(cron)
+            params = _inputs(scenarios, seeds, data, runner, address, set_)
+            from prefect.types.entrypoint import EntrypointType
+
+            from flows.sweep import sweep as sweep_flow
+
+            # The module path (flows.sweep.sweep) imports from anywhere: the project is installed.
+            sweep_flow.serve(name=name, cron=cron, parameters=params, entrypoint_type=EntrypointType.MODULE_PATH,
+                             description=f"knoxel regression sweep: {len(params['scenarios'])} scenario(s) x "
+                                         f"seeds {seeds} into {params['data_dir']}",
+                             tags=["knoxel", "sweep"])
+        except KeyboardInterrupt:  # pragma: no cover - Ctrl-C ends serving
+            err.print("knoxel: stopped serving", highlight=False)
+        except (KnoxelError, Exception) as e:  # noqa: BLE001
+            _fail(e, debug)
+
+
+def _check_cron(cron: str) -> None:
+    from knoxel.errors import InputError
+    from prefect.client.schemas.schedules import CronSchedule
+
+    try:
+        CronSchedule(cron=cron)
+    except Exception as e:  # noqa: BLE001 - pydantic's message
+        errors = getattr(e, "errors", None)
+        msg = errors()[0]["msg"] if callable(errors) and errors() else str(e).strip().splitlines()[0]
+        raise InputError(f"--cron {cron!r}: not a cron expression: {msg}") from None

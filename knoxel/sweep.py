@@ -1,0 +1,157 @@
+"""EVALUATION ONLY: pure helpers of the regression sweep (no Prefect, no simulator).
+
+A sweep runs each scenario for each seed as a full run, each in its own data dir
+``DATA/<scenario>/seed-<n>/``, judges every run by SCENARIOS.md (``knoxel.judge``) and
+keeps one row per run in the ``sweep`` artifact (``schemas/sweep.py``). This module holds
+what that needs besides the running itself: the seed ranges of the command line, the run
+dirs, one row per run (judged, or failed with its one-line error), the table and the pass
+rate per scenario.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import pandas as pd
+
+from knoxel.errors import InputError
+
+RUNNERS = ("sequential", "dask")
+
+COLUMNS = [
+    "scenario", "scenario_path", "seed", "data_dir", "passed", "concepts_match", "goal_satisfied",
+    "goal_satisfied_truth", "relations_match", "concepts", "formulas", "plan_cost", "plan_length",
+    "stage_seconds", "seconds", "error",
+]
+VERDICT = ("passed", "concepts_match", "goal_satisfied", "goal_satisfied_truth", "relations_match")
+
+_RANGE = re.compile(r"^\s*(-?\d+)\s*\.\.\s*(-?\d+)\s*$")
+_INT = re.compile(r"^\s*-?\d+\s*$")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``A..B`` (inclusive), ``N``, or a comma list of those (``1..3,7``): the seeds, in order, once each."""
+    seeds: list[int] = []
+    parts = [p for p in str(text).split(",")]
+    if not str(text).strip() or any(not p.strip() for p in parts):
+        raise InputError(f"--seeds {text!r}: expected A..B (inclusive), N, or a comma list of those")
+    for part in parts:
+        m = _RANGE.match(part)
+        if m:
+            a, b = int(m.group(1)), int(m.group(2))
+            if b < a:
+                raise InputError(f"--seeds {text!r}: range {a}..{b} is empty (A..B needs A <= B)")
+            if b - a >= 10_000:
+                raise InputError(f"--seeds {text!r}: range {a}..{b} has more than 10000 seeds")
+            seeds.extend(range(a, b + 1))
+        elif _INT.match(part):
+            seeds.append(int(part))
+        else:
+            raise InputError(f"--seeds {text!r}: {part.strip()!r} is not N or A..B")
+    return list(dict.fromkeys(seeds))
+
+
+def check_runner(runner: str, address: str | None = None) -> None:
+    if runner not in RUNNERS:
+        raise InputError(f"--runner {runner}: unknown runner; runners: {', '.join(RUNNERS)}")
+    if address and runner != "dask":
+        raise InputError(f"--address {address}: only with --runner dask")
+
+
+def run_dir(data_dir: str | Path, scenario: str, seed: int) -> Path:
+    """The run's own data dir: ``DATA/<scenario>/seed-<n>`` (inspectable with ``knoxel show --data``)."""
+    return Path(data_dir) / scenario / f"seed-{seed}"
+
+
+def one_line(e: BaseException) -> str:
+    """An error as the CLI prints it: one line."""
+    from knoxel.errors import KnoxelError
+
+    text = e.line() if isinstance(e, KnoxelError) else f"{type(e).__name__}: {e}"
+    lines = [line.strip() for line in str(text).splitlines() if line.strip()]
+    return lines[0] if lines else type(e).__name__
+
+
+def stage_seconds(stages: Iterable[Mapping[str, Any]]) -> dict[str, float]:
+    """stage -> wall seconds, from a trace's stage results (skipped stages left out)."""
+    return {s["stage"]: round(float(s.get("seconds") or 0.0), 3) for s in stages if s.get("state") != "Skipped"}
+
+
+def row(*, scenario: str, scenario_path: str, seed: int, data_dir: str | Path,
+        concepts: Sequence[Mapping[str, Any]], outcome: Mapping[str, Any] | None, verdict: Mapping[str, bool],
+        stages: Mapping[str, float], seconds: float, error: str = "") -> dict[str, Any]:
+    """One sweep row. A run with an error never passes, whatever was judged of its parts."""
+    outcome = outcome or {}
+    learned = [{k: c.get(k) for k in ("source", "target", "relation", "formula", "words")} for c in concepts]
+    rec = {
+        "scenario": scenario,
+        "scenario_path": str(scenario_path),
+        "seed": int(seed),
+        "data_dir": str(data_dir),
+        **{k: bool(verdict.get(k, False)) for k in VERDICT},
+        "concepts": json.dumps(learned, sort_keys=True, default=str),
+        "formulas": ",".join(c.get("formula") or "-" for c in concepts),
+        "plan_cost": _num(outcome.get("plan_cost")),
+        "plan_length": _num(outcome.get("plan_length")),
+        "stage_seconds": json.dumps(dict(stages)),
+        "seconds": round(max(float(seconds), 0.0), 3),
+        "error": error,
+    }
+    if error:
+        rec["passed"] = False
+    return rec
+
+
+def _num(v: Any) -> float | None:
+    try:
+        return None if v is None else float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def table(rows: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
+    """The rows as the ``sweep`` table (schema column order), sorted by scenario then seed."""
+    df = pd.DataFrame(list(rows), columns=COLUMNS)
+    if len(df):
+        df = df.sort_values(["scenario", "seed"], kind="stable").reset_index(drop=True)
+    return df.astype({"plan_cost": "float64", "plan_length": "float64", "seconds": "float64"})
+
+
+def pass_rates(df: pd.DataFrame) -> list[tuple[str, int, int]]:
+    """(scenario, passed, runs) per scenario, in order of first appearance."""
+    out = []
+    for name in dict.fromkeys(df["scenario"]):
+        sub = df[df["scenario"] == name]
+        out.append((name, int(sub["passed"].sum()), len(sub)))
+    return out
+
+
+def pass_rate_lines(df: pd.DataFrame) -> list[str]:
+    """``experiment1: 5/5 passed`` per scenario, plus the failed runs' count when there are any."""
+    lines = []
+    for name, passed, runs in pass_rates(df):
+        sub = df[df["scenario"] == name]
+        errors = int((sub["error"] != "").sum())
+        lines.append(f"{name}: {passed}/{runs} passed" + (f" ({errors} failed to run)" if errors else ""))
+    return lines
+
+
+def same_results(a: pd.DataFrame, b: pd.DataFrame) -> list[str]:
+    """Where two sweeps differ in verdict or learned concepts per (scenario, seed); [] when alike."""
+    key = ["scenario", "seed"]
+    cols = [*VERDICT, "concepts", "formulas", "error"]
+    left, right = a.set_index(key)[cols], b.set_index(key)[cols]
+    if set(left.index) != set(right.index):
+        return [f"runs differ: {sorted(set(left.index) ^ set(right.index))}"]
+    diffs = []
+    for k in sorted(left.index):
+        for c in cols:
+            if c == "error":
+                if bool(left.loc[k, c]) != bool(right.loc[k, c]):
+                    diffs.append(f"{k}: error {left.loc[k, c]!r} vs {right.loc[k, c]!r}")
+            elif left.loc[k, c] != right.loc[k, c]:
+                diffs.append(f"{k}: {c} {left.loc[k, c]!r} vs {right.loc[k, c]!r}")
+    return diffs
