@@ -6,6 +6,7 @@ from prefect import flow
 
 from flows._trace import Trace
 from flows.learn import learn_steps
+from flows.publish import publish_run
 from flows.reproduce import reproduce_steps
 from knoxel.store import ArtifactRef
 from tasks import STAGES, RunSpec
@@ -24,6 +25,7 @@ def run(spec: RunSpec, until: str | None = None) -> Trace:
         reproduce_steps(learn_steps(trace))
     finally:
         _finish(trace)
+        publish_run(trace)  # never raises: a refused Prefect artifact is a warning
     return trace
 
 

@@ -1,0 +1,166 @@
+"""Prefect artifacts of a run: what a person looking at the Prefect server should see.
+
+``publish_run(trace)`` is called inside flow ``run`` after its stages. It creates, for the
+flow run it is called in,
+
+- a markdown artifact ``<scenario>-summary``: scenario, stages, the learned concepts in words
+  with their formula, the goal (the problem's PDDL goal per concept, from ``goals``), the
+  plan step by step, and the outcome;
+- a table artifact ``<scenario>-concepts-table``: one row per learned concept;
+- one link artifact ``<scenario>-file-<artifact>`` per Parquet and PNG file the run used or
+  wrote (a ``file://`` link to ``store.file(ref)``; Prefect stores it as markdown).
+
+Keys are lowercase letters, digits and dashes (Prefect's rule); the same key in a later run
+is a new version of that artifact on the server. Publishing never fails the run: an artifact
+the API refuses is a warning (logger ``knoxel.publish``); when the API cannot be reached at
+all, the rest is skipped after one warning.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from typing import Any, Callable
+
+from knoxel.report.summary import RunSummary, slug
+
+
+class _Stderr(logging.Handler):
+    """One plain line on the current stderr (knoxel keeps Prefect's own loggers at ERROR, so a
+    warning left to the root logger would be dropped)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            print(self.format(record), file=sys.stderr, flush=True)
+        except Exception:  # noqa: BLE001 - logging must never fail the run
+            pass
+
+
+log = logging.getLogger("knoxel.publish")
+log.setLevel(logging.WARNING)
+if not log.handlers:
+    log.addHandler(_Stderr(logging.WARNING))
+    log.propagate = False
+
+LINK_TYPES = ("pandas.ParquetDataset", "pillow.ImageDataset")
+
+
+def _unreachable(e: BaseException) -> bool:
+    try:
+        import httpx
+    except ImportError:  # pragma: no cover
+        return False
+    return isinstance(e, (httpx.TransportError, ConnectionError, TimeoutError))
+
+
+class _Publisher:
+    def __init__(self) -> None:
+        self.created: dict[str, Any] = {}
+        self.failed: dict[str, str] = {}
+        self.gone = False
+
+    def __call__(self, key: str, create: Callable[..., Any], **kwargs: Any) -> None:
+        if self.gone:
+            self.failed[key] = "skipped: the Prefect API is unreachable"
+            return
+        try:
+            self.created[key] = create(key=key, **kwargs)
+        except Exception as e:  # noqa: BLE001 - an artifact must never fail the run
+            self.failed[key] = f"{type(e).__name__}: {e}"
+            if _unreachable(e):
+                self.gone = True
+                log.warning("knoxel: the Prefect API is unreachable; no run artifacts published (%s)", self.failed[key])
+            else:
+                log.warning("knoxel: Prefect refused artifact %r: %s", key, self.failed[key])
+
+
+def _fmt_props(v: Any) -> str:
+    if isinstance(v, dict):
+        return ", ".join(f"{k} = {x if isinstance(x, str) else json.dumps(x)}" for k, x in v.items())
+    return str(v)
+
+
+def _md_cell(v: Any) -> str:
+    return str(v).replace("|", "\\|").replace("\n", " ")
+
+
+def summary_markdown(s: RunSummary) -> str:
+    """The run in markdown: scenario, stages, concepts, goals, plan, outcome."""
+    out = [f"# knoxel run: {s.scenario}", "",
+           f"scenario file `{s.scenario_path}`, data dir `{s.data_dir}`", "",
+           f"**{s.verdict}**", "", "## Stages", "", "| stage | state | seconds | note |", "| --- | --- | ---: | --- |"]
+    for st in s.stages:
+        secs = "" if st.seconds is None else f"{float(st.seconds):.1f}"
+        out.append(f"| {st.stage} | {st.state} | {secs} | {_md_cell(st.message)} |")
+    out += ["", "## Learned concepts", ""]
+    if s.concepts:
+        for c in s.concepts:
+            out.append(f"- concept {c['concept_id']}: **{c['words']}** — relation `{c['relation']}`, "
+                       f"formula {c['formula'] or '-'} (source: {_fmt_props(c['source'])}; "
+                       f"target: {_fmt_props(c['target'])})")
+    else:
+        out.append(f"_{s.why_missing('concepts') or 'no concepts were learned'}_")
+    out += ["", "## Goal (PDDL)", ""]
+    goals = [c for c in s.concepts if c.get("goal_pddl")]
+    if goals:
+        for c in goals:
+            out += [f"concept {c['concept_id']} ({c['formula']}):", "", "```lisp", c["goal_pddl"], "```", ""]
+    else:
+        out += [f"_{s.why_missing('goals') or 'no goals'}_", ""]
+    out += ["## Plan", ""]
+    if s.plan:
+        out.append(f"{len(s.plan)} steps, cost {sum(p['cost'] for p in s.plan):g}, planner {s.plan[0]['planner']}")
+        out.append("")
+        out += [f"{p['step'] + 1}. `{p['action']} {' '.join(p['arguments'])}` (cost {p['cost']:g})" for p in s.plan]
+    else:
+        out.append(f"_{s.why_missing('plan') or 'the plan is empty'}_")
+    out += ["", "## Outcome", ""]
+    if s.outcome:
+        out += ["| | |", "| --- | --- |"]
+        out += [f"| {k} | {_md_cell(json.dumps(v) if isinstance(v, (list, dict)) else v)} |" for k, v in s.outcome.items()]
+    else:
+        out.append(f"_{s.why_missing('outcome') or 'no outcome'}_")
+    return "\n".join(out) + "\n"
+
+
+def concept_table(s: RunSummary) -> list[dict[str, Any]]:
+    return [{"concept_id": c["concept_id"], "words": c["words"], "relation": c["relation"],
+             "source": json.dumps(c["source"]), "target": json.dumps(c["target"]),
+             "formula": c["formula"] or "", "goal_pddl": " ".join((c["goal_pddl"] or "").split())}
+            for c in s.concepts]
+
+
+def publish_run(trace) -> dict[str, Any]:
+    """Create the Prefect artifacts of ``trace``'s run; returns {"created": {key: id}, "failed":
+    {key: reason}}. Never raises (a failure is logged as a warning)."""
+    from prefect.artifacts import create_link_artifact, create_markdown_artifact, create_table_artifact
+
+    pub = _Publisher()
+    try:
+        spec = trace.spec
+        store = spec.store
+        try:
+            name = spec.scenario.name
+        except Exception:  # noqa: BLE001 - a scenario that no longer loads still gets its artifacts
+            name = None
+        s = RunSummary.from_refs(store, trace.refs, trace.results, scenario=name, scenario_path=spec.scenario_path)
+        base = slug(s.scenario)
+        pub(f"{base}-summary", create_markdown_artifact, markdown=summary_markdown(s),
+            description=f"knoxel run of {s.scenario}: concepts, goal, plan, outcome")
+        if s.concepts:
+            pub(f"{base}-concepts-table", create_table_artifact, table=concept_table(s),
+                description=f"concepts learned in the knoxel run of {s.scenario}")
+        for art, ref in sorted(s.refs.items()):
+            entry = store.catalog[art]
+            if entry.kedro["type"] not in LINK_TYPES:
+                continue
+            path = store.file(ref)
+            if not path.is_file():
+                continue
+            pub(f"{base}-file-{slug(art)}", create_link_artifact, link=path.as_uri(), link_text=f"{ref}",
+                description=f"{art}: {entry.description}")
+    except Exception as e:  # noqa: BLE001 - publishing must never fail the run
+        pub.failed["*"] = f"{type(e).__name__}: {e}"
+        log.warning("knoxel: could not publish the run's Prefect artifacts: %s: %s", type(e).__name__, e)
+    return {"created": pub.created, "failed": pub.failed}
