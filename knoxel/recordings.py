@@ -24,11 +24,10 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Union
+from typing import Annotated, Any
 
 import numpy as np
 import pandas as pd
@@ -36,7 +35,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from knoxel.errors import KnoxelError
-from knoxel.scenario import Desk, Shape, Unit, Vec3, _first_error, _KeyFault
+from knoxel.scenario import Desk, ObjectKnowledge, _first_error, _KeyFault
 from knoxel.store import ArtifactRef, Store
 
 IMPORT_STAGE = "import"
@@ -62,44 +61,17 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
 
-class RecordedObject(_Strict):
-    """One object of one demonstration: what the robot knows of it and the colour it perceives."""
+class RecordedObject(ObjectKnowledge):
+    """One object of one demonstration: what the robot knows of it and the colour it perceives
+    (the same fields and rules as a scenario's object, with the desk instead of a position)."""
 
-    id: str = Field(pattern=r"^[A-Za-z0-9_-]+$")
     desk: str | None = None  # default: the demonstration's desk
-    shape: Shape
-    class_: str | None = Field(None, alias="class")
-    size: Union[float, Vec3]
-    capacity: int | None = Field(None, ge=1)
-    rgb: Annotated[list[Unit], Field(min_length=3, max_length=3)]
 
     @model_validator(mode="after")
-    def _shape_rules(self) -> "RecordedObject":
-        if self.shape == "pallet":
-            if not isinstance(self.size, list):
-                raise ValueError("a pallet's size is its [x, y, z] outer extent")
-            if self.capacity is None:
-                raise ValueError("a pallet needs a capacity")
-        elif self.capacity is not None:
+    def _capacity_only_for_pallets(self) -> "RecordedObject":
+        if self.shape != "pallet" and self.capacity is not None:
             raise ValueError(f"only pallets have a capacity, not a {self.shape}")
-        sizes = self.size if isinstance(self.size, list) else [self.size]
-        if any(s <= 0 or s > 2.0 for s in sizes):
-            raise ValueError("size must be positive and at most 2 m")
         return self
-
-    @property
-    def instance_of(self) -> str:
-        return self.class_ or self.id
-
-    @property
-    def extent(self) -> tuple[float, float, float]:
-        """Outer extent (x, y, z) in m; one number means what it means in a scenario file."""
-        if isinstance(self.size, list):
-            return (float(self.size[0]), float(self.size[1]), float(self.size[2]))
-        s = float(self.size)
-        if self.shape == "prism":  # upright equilateral triangle of side s, height s (knoxel.scenario)
-            return (s, s * math.sqrt(3) / 2, s)
-        return (s, s, s)
 
 
 class RecordedDemonstration(_Strict):

@@ -64,20 +64,21 @@ class Desk(_Strict):
         return v
 
 
-class SceneObject(_Strict):
+class ObjectKnowledge(_Strict):
+    """What the robot knows of an object beforehand (shape, size, class, capacity) and the colour
+    it is given; shared by scenario files and imported recordings (``knoxel.recordings``)."""
+
     id: str = Field(pattern=r"^[A-Za-z0-9_-]+$")
     shape: Shape
     size: Union[float, Vec3]
     rgb: Annotated[list[Unit], Field(min_length=3, max_length=3)]
-    xy: Vec2
-    yaw: float = 0.0
     class_: str | None = Field(None, alias="class")
     capacity: int | None = Field(None, ge=1)
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
 
     @model_validator(mode="after")
-    def _shape_rules(self) -> "SceneObject":
+    def _shape_rules(self) -> "ObjectKnowledge":
         if self.shape == "pallet":
             if not isinstance(self.size, list):
                 raise ValueError("a pallet's size is its [x, y, z] outer extent")
@@ -98,11 +99,16 @@ class SceneObject(_Strict):
     def extent(self) -> tuple[float, float, float]:
         """Axis-aligned outer extent (x, y, z) in the object's own frame (m)."""
         if isinstance(self.size, list):
-            return (self.size[0], self.size[1], self.size[2])
+            return (float(self.size[0]), float(self.size[1]), float(self.size[2]))
         s = float(self.size)
         if self.shape == "prism":  # upright equilateral triangle of side s, height s
             return (s, s * math.sqrt(3) / 2, s)
         return (s, s, s)
+
+
+class SceneObject(ObjectKnowledge):
+    xy: Vec2
+    yaw: float = 0.0
 
     def footprint_half(self) -> tuple[float, float]:
         """Half extents of the yaw-rotated footprint's bounding box on the desk (m)."""
@@ -283,7 +289,7 @@ def _check_steps(demo: Demonstration, desk: Desk, where: str) -> None:
 def _format_loc(loc: tuple[Any, ...]) -> str:
     out = ""
     for part in loc:
-        if part in ("Stack", "Put", "Move", "function-after[_shape_rules(), SceneObject]"):
+        if part in ("Stack", "Put", "Move") or (isinstance(part, str) and part.startswith("function-after[")):
             continue
         if isinstance(part, int) and not isinstance(part, bool):
             out += f"[{part}]"
