@@ -22,6 +22,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks._table import print_table  # noqa: E402
 from knoxel.planning.errors import PlanningError  # noqa: E402
 from knoxel.planning.params import PlanningParams  # noqa: E402
 from knoxel.planning.planners import PLANNERS, solve  # noqa: E402
@@ -82,7 +83,10 @@ def sorting_scene(n: int, desks: int, seed: int = 0):
     return df, "desk1", origins, concepts(SORT_CONCEPTS)
 
 
-def run(label: str, scene, robot, origins, cs, planners, timeout: float) -> list[dict]:
+HEADERS = ["problem", "formulas", "planner", "planning time (s)", "cost", "length", "wall incl. validation (s)"]
+
+
+def run(label: str, scene, robot, origins, cs, planners, timeout: float, echo: bool = True) -> list[dict]:
     task = build_task(scene, cs, robot, desk_origins=origins)
     out = []
     for planner in planners:
@@ -95,7 +99,8 @@ def run(label: str, scene, robot, origins, cs, planners, timeout: float) -> list
             row = dict(time="timeout" if "timed out" in e.message else "failed", cost="-", length="-")
         row = dict(problem=label, formulas="/".join(task.goals_table.formula), planner=planner, **row,
                    wall=f"{time.perf_counter() - start:.1f}")
-        print(" | ".join(str(v) for v in row.values()), flush=True)
+        if echo:
+            print(" | ".join(str(v) for v in row.values()), flush=True)
         out.append(row)
     return out
 
@@ -108,14 +113,14 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     planners = args.planners.split(",")
     rows = []
-    print("problem | formulas | planner | planning time (s) | cost | length | wall incl. validation (s)")
+    print(" | ".join(HEADERS))
     for name in ("experiment1", "experiment2"):
         rows += run(name, *paper_scene(name), planners, args.timeout)
     for size in args.sizes.split(","):
         n, d = (int(v) for v in size.split("x"))
         rows += run(f"sort-{n}obj-{d}desks", *sorting_scene(n, d), planners, args.timeout)
     print()
-    print(pd.DataFrame(rows).to_string(index=False))
+    print_table(HEADERS, [list(r.values()) for r in rows])
 
 
 if __name__ == "__main__":

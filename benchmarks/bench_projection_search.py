@@ -20,6 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from benchmarks._table import print_table  # noqa: E402
 from knoxel.learn import LearnParams  # noqa: E402
 from knoxel.learn import projections as P  # noqa: E402
 from tests.learn.synthetic import knoxels_of, random_demos  # noqa: E402
@@ -48,9 +49,21 @@ def _budgeted(budget: float):
     return Budgeted
 
 
-def run(sizes: list[int], budget: float) -> None:
+HEADERS = ["m", "regime", "search", "seconds", "projections", "linkages", "pairs", "result"]
+
+
+def run(sizes: list[int], budget: float, echo: bool = True) -> list[dict]:
+    """Pruned and exhaustive search per size and regime; one dict per run (HEADERS' keys)."""
     params = LearnParams()
-    print(f"{'m':>6} {'regime':>6} {'search':>10} {'seconds':>10} {'projections':>11} {'linkages':>9} {'pairs':>13} {'result':>28}")
+    rows: list[dict] = []
+
+    def emit(**row) -> None:
+        rows.append(row)
+        if echo:
+            print(" | ".join(str(v) for v in row.values()), flush=True)
+
+    if echo:
+        print(" | ".join(HEADERS))
     for m in sizes:
         k = knoxels_of(random_demos(m, seed=m), seed=m)
         for stop in (True, False):
@@ -59,8 +72,8 @@ def run(sizes: list[int], budget: float) -> None:
             r = P.search_projections(k, params, stop=stop)
             dt = time.perf_counter() - t0
             result = f"level {r.level}, {len(r.clusters)} clusters" if stop else f"{len(r.clusters)} clusters"
-            print(f"{len(k):>6} {regime:>6} {'pruned':>10} {dt:>10.3f} {len(r.projections):>11} {r.n_clusterings:>9} "
-                  f"{r.n_pairs:>13,} {result:>28}", flush=True)
+            emit(m=len(k), regime=regime, search="pruned", seconds=f"{dt:.3f}", projections=len(r.projections),
+                 linkages=r.n_clusterings, pairs=f"{r.n_pairs:,}", result=result)
             make = _budgeted(budget)
             make.done = 0
             t0 = time.perf_counter()
@@ -69,14 +82,14 @@ def run(sizes: list[int], budget: float) -> None:
                 dt = time.perf_counter() - t0
                 same = ([(c.projection_id, c.knoxel_ids) for c in e.clusters]
                         == [(c.projection_id, c.knoxel_ids) for c in r.clusters])
-                print(f"{len(k):>6} {regime:>6} {'exhaustive':>10} {dt:>10.3f} {len(e.projections):>11} "
-                      f"{e.n_clusterings:>9} {e.n_pairs:>13,} {('identical' if same else 'DIFFERENT'):>28}", flush=True)
+                emit(m=len(k), regime=regime, search="exhaustive", seconds=f"{dt:.3f}", projections=len(e.projections),
+                     linkages=e.n_clusterings, pairs=f"{e.n_pairs:,}", result="identical" if same else "DIFFERENT")
             except _OutOfBudget:
                 dt = time.perf_counter() - t0
                 last = make.last
-                print(f"{len(k):>6} {regime:>6} {'exhaustive':>10} {'>' + format(dt, '.1f'):>10} {make.done:>11} "
-                      f"{last.n_clusterings:>9} {last.n_pairs:>13,} {'budget of ' + format(budget, 'g') + ' s spent':>28}",
-                      flush=True)
+                emit(m=len(k), regime=regime, search="exhaustive", seconds=f">{dt:.1f}", projections=make.done,
+                     linkages=last.n_clusterings, pairs=f"{last.n_pairs:,}", result=f"budget of {budget:g} s spent")
+    return rows
 
 
 def main() -> None:
@@ -84,7 +97,9 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 1000, 5000])
     ap.add_argument("--budget", type=float, default=60.0, help="time budget of one exhaustive run (s)")
     args = ap.parse_args()
-    run(args.sizes, args.budget)
+    rows = run(args.sizes, args.budget)
+    print()
+    print_table(HEADERS, [list(r.values()) for r in rows])
 
 
 if __name__ == "__main__":

@@ -23,6 +23,12 @@ Pipeline, per demonstration and object:
 5. **Key frames.** The key frame of an OMU is the first kept frame after its last motion
    frame. Every object's position is averaged over ``n_average`` full-rate frames from the
    key frame on (never reaching into the next OMU).
+6. **Noise adaptation** (``noise_adaptive``, on by default). The camera's noise is measured in
+   the recording (``estimate_noise``: robust second differences of consecutive frames). Up to
+   ``noise_reference_sigma`` (0.006 m) nothing changes; above it ``adapted`` averages the
+   skipped full-rate frames into each kept frame, widens the LWR window and averages key frame
+   positions over more frames, so the smoothed noise returns to the level the thresholds were
+   set for (see ``docs/benchmarks.md``: 10/10 up to sigma = 0.03 m instead of 0.01 m).
 
 Why the paper's 0.07 m/s threshold needs smoothing, and why positions (not speeds) are
 smoothed. With position noise sigma per axis (eq. 2) and a frame interval dt = 1/5 s, a raw
@@ -81,6 +87,9 @@ class KeyframeParams(BaseModel):
     min_displacement: float = Field(0.02, ge=0, description="a run whose object ends up less than this far (m) from where it started is not a manipulation (noise or a nudge)")
     contained_fraction: float = Field(0.5, gt=0, le=1, description="a run of another object overlapping an OMU by at least this fraction of its own duration belongs to that OMU (the source is the object that travelled furthest)")
     n_average: int = Field(15, ge=1, description="full-rate frames from the key frame on over which object positions are averaged")
+    noise_adaptive: bool = Field(True, description="measure the camera's position noise in the recording (estimate_noise) and, when it exceeds noise_reference_sigma, average the skipped frames into each kept frame, widen the LWR window and average key frame positions over more frames so the smoothed noise stays at the reference level; changes nothing up to the reference")
+    noise_reference_sigma: float = Field(0.006, gt=0, description="position noise per axis (m) up to which the defaults are used as they are (the worst camera they are designed for: 0.006 m; the paper's is 0.0033)")
+    block_average: bool = Field(False, description="average the full-rate frames around each kept frame (+-half a frame step) instead of skipping them; set by noise_adaptive when the noise is high")
 
     @model_validator(mode="after")
     def _hysteresis(self) -> "KeyframeParams":
@@ -128,14 +137,53 @@ def _smooth(t: np.ndarray, y: np.ndarray, params: KeyframeParams, kept_fps: floa
     return lowess(y, t, frac=frac, it=params.lowess_iterations, delta=0.0, return_sorted=False)
 
 
+def _block_means(fd: pd.DataFrame, step: int) -> pd.DataFrame:
+    """Kept frames of one demonstration with positions averaged over the frames within
+    +-step/2 of each (centred, so no time shift); only kept frames the camera delivered."""
+    block = np.floor(fd["frame"].to_numpy() / step + 0.5).astype(int)
+    means = fd.assign(_block=block).groupby(["object_id", "_block"], sort=False)[list(AXES)].mean()
+    kept = fd[fd["frame"] % step == 0].copy()
+    idx = pd.MultiIndex.from_arrays([kept["object_id"], kept["frame"] // step])
+    kept[list(AXES)] = means.reindex(idx).to_numpy()
+    return kept
+
+
+def adapted(frames: pd.DataFrame, params: KeyframeParams | None = None) -> KeyframeParams:
+    """The parameters actually used for ``frames``: ``params`` as they are unless
+    ``noise_adaptive`` is on and the measured noise exceeds ``noise_reference_sigma``.
+
+    With measured noise ``s`` above the reference ``s0`` the skipped frames are averaged into
+    each kept frame (noise / sqrt(step)), the LWR window grows by ``r**(2/3)`` with
+    ``r = s / sqrt(step) / s0`` (the smoothed slope's sd falls like ``W**-1.5``), and key frame
+    positions are averaged over ``(s / s0)**2`` times as many frames. Thresholds stay as they
+    are: the noise is brought down to what they were set for, not the bar raised above it.
+    """
+    params = params or KeyframeParams()
+    if not params.noise_adaptive:
+        return params
+    sigma = estimate_noise(frames)
+    s0 = params.noise_reference_sigma
+    if sigma <= s0:
+        return params
+    fd = frames[frames["demo"] == frames["demo"].min()]
+    step = frame_step(fd, params.target_fps)
+    r = max(1.0, sigma / np.sqrt(step) / s0)
+    update = dict(noise_adaptive=False, block_average=True,
+                  lowess_window_s=params.lowess_window_s * r ** (2 / 3),
+                  n_average=int(np.ceil(params.n_average * (sigma / s0) ** 2)))
+    if params.lowess_frac is not None:
+        update["lowess_frac"] = min(1.0, params.lowess_frac * r ** (2 / 3))
+    return params.model_copy(update=update)
+
+
 def object_speeds(frames: pd.DataFrame, params: KeyframeParams | None = None) -> pd.DataFrame:
     """Raw and LWR-smoothed speed of every object at the kept frames (schema ``Speeds``)."""
-    params = params or KeyframeParams()
     frames = Frames.validate(frames)
+    params = adapted(frames, params)
     out = []
     for demo, fd in frames.groupby("demo", sort=True):
         step = frame_step(fd, params.target_fps)
-        kept = fd[fd["frame"] % step == 0]
+        kept = _block_means(fd, step) if params.block_average and step > 1 else fd[fd["frame"] % step == 0]
         for obj, fo in kept.groupby("object_id", sort=True):
             fo = fo.sort_values("frame")
             t = fo["time"].to_numpy(float)
@@ -241,8 +289,8 @@ def keyframe_positions(frames: pd.DataFrame, omus: pd.DataFrame, params: Keyfram
     Averages over ``n_average`` full-rate frames from the key frame on, stopping before the
     next OMU of the demonstration starts.
     """
-    params = params or KeyframeParams()
     frames = Frames.validate(frames)
+    params = adapted(frames, params)
     omus = Omus.validate(omus)
     rows = []
     for demo, od in omus.groupby("demo", sort=True):
@@ -269,9 +317,30 @@ def keyframe_positions(frames: pd.DataFrame, omus: pd.DataFrame, params: Keyfram
     return Keyframes.validate(pd.DataFrame(rows, columns=cols))
 
 
+def estimate_noise(frames: pd.DataFrame, params: KeyframeParams | None = None) -> float:
+    """The camera's position noise per axis (m), measured in the recording itself.
+
+    Second differences ``p[i+1] - 2 p[i] + p[i-1]`` of consecutive full-rate frames of one
+    object have sd ``sqrt(6) sigma`` when the object is still, and a carried object's smooth
+    motion adds only its acceleration; the median absolute value over all objects, axes and
+    frames (most objects are still most of the time) is therefore a robust estimate of
+    ``0.6745 sqrt(6) sigma``.
+    """
+    frames = Frames.validate(frames)
+    d2 = []
+    for _, fo in frames.groupby(["demo", "object_id"], sort=False):
+        p = fo.sort_values("frame")[list(AXES)].to_numpy(float)
+        if len(p) >= 3:
+            d2.append((p[2:] - 2 * p[1:-1] + p[:-2]).ravel())
+    if not d2:
+        return 0.0
+    return float(np.median(np.abs(np.concatenate(d2))) / (0.6745 * np.sqrt(6.0)))
+
+
 def extract_keyframes(frames: pd.DataFrame, params: KeyframeParams | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Frames -> (OMUs, key frames): ``object_speeds``, ``find_omus``, ``keyframe_positions``."""
-    params = params or KeyframeParams()
+    frames = Frames.validate(frames)
+    params = adapted(frames, params)
     omus = find_omus(object_speeds(frames, params), params)
     return omus, keyframe_positions(frames, omus, params)
 

@@ -1,0 +1,188 @@
+"""The benchmark suite (``make bench``): one table of where the time goes.
+
+    python benchmarks/run_all.py [--data-root DIR] [--planner-timeout 30] [--search-sizes 100 1000]
+                                 [--search-budget 20] [--skip-runs]
+
+* ``knoxel run`` of both paper scenarios, per stage (seconds from the data dir's run records,
+  ``DATA/runs/*.json``), cold (fresh data dir) and warm (rerun, every stage cached), and the
+  whole command's wall time. The command's fixed cost (interpreter, imports, Prefect's temporary
+  server) is measured by ``knoxel run ... --until simulate`` with everything cached.
+* One downstream stage alone: ``knoxel stage concepts ... --set learn.place_decimals=4``.
+* The simulator: realtime factor of the demonstrations and against bare ``stepSimulation``
+  (``bench_simulation.py``).
+* The projection search, pruned against exhaustive (``bench_projection_search.py``, small sizes).
+* The planners against each other on the paper's scenes (``bench_planners.py``).
+
+Every number is one run (no repetitions): the point is the orders of magnitude.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from benchmarks import bench_planners, bench_projection_search, bench_simulation  # noqa: E402
+from benchmarks._table import print_table  # noqa: E402
+
+SCENARIOS = ("experiment1", "experiment2")
+KNOXEL = str(ROOT / ".venv" / "bin" / "knoxel")
+
+
+def machine() -> str:
+    model = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    ram = "?"
+    try:
+        kb = int(next(line for line in Path("/proc/meminfo").read_text().splitlines()
+                      if line.startswith("MemTotal")).split()[1])
+        ram = f"{kb / 1024 ** 2:.1f} GiB"
+    except (OSError, StopIteration, ValueError):
+        pass
+    cpus = subprocess.run(["nproc"], capture_output=True, text=True).stdout.strip() or "?"
+    return (f"{cpus} CPUs (nproc), {model}, {ram} RAM, {platform.system()} {platform.release()}, "
+            f"Python {platform.python_version()}")
+
+
+def knoxel(*args: str) -> float:
+    """Run one knoxel command; its wall time (s). A failure stops the suite with its stderr."""
+    t0 = time.perf_counter()
+    r = subprocess.run([KNOXEL, *args], cwd=ROOT, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        sys.exit(f"knoxel {' '.join(args)} failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
+    return wall
+
+
+def latest_stages(data: Path) -> dict[str, dict]:
+    """Stage name -> its record in the newest run record of the data dir."""
+    runs = sorted((data / "runs").glob("*.json"))
+    record = json.loads(runs[-1].read_text())
+    return {s["stage"]: s for s in record["stages"]}
+
+
+def stage_seconds(s: dict | None) -> str:
+    if s is None:
+        return "-"
+    return f"{float(s.get('seconds') or 0.0):.2f}"
+
+
+def stage_cell(cold: dict, warm: dict, name: str) -> str:
+    c, w = cold.get(name), warm.get(name)
+    state = (w or {}).get("state")
+    tag = "" if state in (None, "Cached") else f" ({state})"
+    return f"{stage_seconds(c)} / {stage_seconds(w)}{tag}"
+
+
+def pipeline_rows(data_root: Path) -> list[list[str]]:
+    res = {}
+    for name in SCENARIOS:
+        sc = str(ROOT / "scenarios" / f"{name}.yaml")
+        data = data_root / name
+        if data.exists():
+            shutil.rmtree(data)
+        r = dict(cold_wall=knoxel("run", sc, "--data", str(data)))
+        r["cold"] = latest_stages(data)
+        r["warm_wall"] = knoxel("run", sc, "--data", str(data))
+        r["warm"] = latest_stages(data)
+        r["until_wall"] = knoxel("run", sc, "--data", str(data), "--until", "simulate")
+        r["until"] = latest_stages(data)
+        r["stage_wall"] = knoxel("stage", "concepts", sc, "--data", str(data), "--set", "learn.place_decimals=4")
+        r["stage"] = latest_stages(data)
+        res[name] = r
+        print(f"  knoxel run {name}: cold {r['cold_wall']:.1f} s, warm {r['warm_wall']:.1f} s", file=sys.stderr, flush=True)
+    order = list(res[SCENARIOS[0]]["cold"])
+    for name in SCENARIOS[1:]:
+        order += [s for s in res[name]["cold"] if s not in order]
+    rows = [["knoxel run, per stage", s, *(stage_cell(res[n]["cold"], res[n]["warm"], s) for n in SCENARIOS),
+             "s, cold / warm (run records)"] for s in order]
+    sums = [sum(float(x.get("seconds") or 0) for x in res[n]["cold"].values()) for n in SCENARIOS]
+    wsums = [sum(float(x.get("seconds") or 0) for x in res[n]["warm"].values()) for n in SCENARIOS]
+    rows.append(["knoxel run", "sum of stages", *(f"{c:.2f} / {w:.2f}" for c, w in zip(sums, wsums)), "s, cold / warm"])
+    rows.append(["knoxel run", "whole command (wall)",
+                 *(f"{res[n]['cold_wall']:.1f} / {res[n]['warm_wall']:.1f}" for n in SCENARIOS), "s, cold / warm"])
+    rows.append(["knoxel run", "fixed cost: `--until simulate`, cached",
+                 *(f"{res[n]['until_wall']:.1f}" for n in SCENARIOS),
+                 "s wall: interpreter, imports, Prefect temporary server"])
+    rows.append(["knoxel stage", "concepts alone, learn.place_decimals=4",
+                 *(f"{res[n]['stage_wall']:.1f} (stage {stage_seconds(res[n]['stage'].get('concepts'))})"
+                   for n in SCENARIOS), "s wall (stage seconds)"])
+    return rows
+
+
+def simulation_rows() -> list[list[str]]:
+    ms = [bench_simulation.measure(ROOT / "scenarios" / f"{n}.yaml") for n in SCENARIOS]
+    return [
+        ["simulation", "demonstrations: sim s / wall s", *(f"{m['sim']:.1f} / {m['wall']:.2f}" for m in ms), "s"],
+        ["simulation", "realtime factor, full demonstrations", *(f"{m['realtime']:.1f}" for m in ms), "x realtime"],
+        ["simulation", "realtime factor, bare stepSimulation", *(f"{m['bare_realtime']:.1f}" for m in ms),
+         f"x realtime, same steps ({ms[0]['physics_hz']:g} Hz), settled world"],
+        ["simulation", "full / bare wall time", *(f"{m['ratio']:.2f}" for m in ms), "overhead of robot, IK, recording"],
+    ]
+
+
+def search_rows(sizes: list[int], budget: float) -> list[list[str]]:
+    rows = bench_projection_search.run(sizes, budget, echo=False)
+    out = []
+    for i in range(0, len(rows), 2):
+        p, e = rows[i], rows[i + 1]
+        out.append(["projection search", f"synthetic m={p['m']}, regime {p['regime']}", "-", "-",
+                    f"pruned {p['seconds']} s ({p['linkages']} linkages, {p['result']}) vs exhaustive "
+                    f"{e['seconds']} s ({e['linkages']} linkages, {e['result']})"])
+    return out
+
+
+def planner_rows(timeout: float) -> list[list[str]]:
+    per = {}
+    for name in SCENARIOS:
+        for r in bench_planners.run(name, *bench_planners.paper_scene(name), bench_planners.PLANNERS, timeout, echo=False):
+            per.setdefault(r["planner"], {})[name] = r
+    rows = []
+    for planner, by in per.items():
+        cell = lambda r: f"{r['time']} s, cost {r['cost']}, {r['length']} actions" if r["cost"] != "-" else r["time"]  # noqa: E731
+        rows.append(["planners (paper scenes)", planner, *(cell(by[n]) for n in SCENARIOS),
+                     f"planning time; timeout {timeout:g} s; formulas " + "/".join(by[n]["formulas"] for n in SCENARIOS)])
+    return rows
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data-root", type=Path, default=None, help="where the fresh data dirs go (default: a temp dir)")
+    ap.add_argument("--planner-timeout", type=float, default=30.0)
+    ap.add_argument("--search-sizes", type=int, nargs="+", default=[100, 1000])
+    ap.add_argument("--search-budget", type=float, default=20.0)
+    ap.add_argument("--skip-runs", action="store_true", help="leave out the `knoxel run` timings")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    rows: list[list[str]] = []
+    if not args.skip_runs:
+        root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
+        rows += pipeline_rows(root)
+    print("  simulation ...", file=sys.stderr, flush=True)
+    rows += simulation_rows()
+    print("  projection search ...", file=sys.stderr, flush=True)
+    rows += search_rows(args.search_sizes, args.search_budget)
+    print("  planners ...", file=sys.stderr, flush=True)
+    rows += planner_rows(args.planner_timeout)
+    print(f"machine: {machine()}")
+    print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
+    print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)
+
+
+if __name__ == "__main__":
+    main()
