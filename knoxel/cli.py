@@ -22,7 +22,8 @@ from knoxel.errors import InputError, KnoxelError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Learn concepts from demonstrations, plan them in PDDL, do them again.")
-out = Console()
+# Piped output (a file, another program) is not wrapped at 80 columns: long words stay whole.
+out = Console(width=None if sys.stdout.isatty() else 200)
 err = Console(stderr=True)
 
 DATA = typer.Option(Path("data"), "--data", help="the data dir artifacts are versioned in")

@@ -6,7 +6,7 @@ from tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
-    return problem_stage.params(spec)
+    return {**problem_stage.params(spec), "planning": spec.config.section_dict("planning")}
 
 
 def run(ctx: StageContext) -> dict:

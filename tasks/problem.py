@@ -9,7 +9,8 @@ def params(spec: RunSpec) -> dict:
         "name": spec.scenario.name,
         "robot_desk": spec.scenario.reproduction.robot.desk,
         "desk_origins": {d.id: list(d.xy) for d in spec.scenario.desks},
-        "planning": spec.config.section_dict("planning"),
+        # the action costs are part of the written problem; the planner's choice and time limit are not
+        "costs": spec.config.section_dict("planning")["costs"],
     }
 
 

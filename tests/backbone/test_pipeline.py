@@ -108,5 +108,5 @@ def test_broken_scenario_exits_2_and_writes_nothing(tmp_path, prefect_server):
     data = tmp_path / "data"
     r = knoxel_cli("run", f, "--data", data)
     assert r.returncode == 2
-    assert r.stderr.strip() == f"knoxel: {f}: demonstrations[0].objects[0].shape: 'sphere' is not one of 'cube', 'cylinder', 'prism', 'pallet'"
+    assert r.stderr.strip() == f"knoxel: {f}: demonstrations[0].objects[0].shape: 'sphere' is not one of 'cube', 'cylinder', 'prism' or 'pallet'"
     assert not data.exists()
