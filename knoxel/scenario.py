@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Callable, Literal, Union
 
 import yaml
 from pydantic import (
@@ -288,8 +288,13 @@ def _check_steps(demo: Demonstration, desk: Desk, where: str) -> None:
 
 def _format_loc(loc: tuple[Any, ...]) -> str:
     out = ""
+    previous = None
     for part in loc:
-        if part in ("Stack", "Put", "Move") or (isinstance(part, str) and part.startswith("function-after[")):
+        # pydantic's own loc parts: a step's union tag right after the step's index, and
+        # validator wrappers; a user's key that happens to read "Move" elsewhere is a key
+        is_tag = part in ("Stack", "Put", "Move") and isinstance(previous, int) and not isinstance(previous, bool)
+        previous = part
+        if is_tag or (isinstance(part, str) and part.startswith("function-after[")):
             continue
         if isinstance(part, int) and not isinstance(part, bool):
             out += f"[{part}]"
@@ -346,18 +351,24 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         raise ScenarioError(source, path, msg + (f" (and {more} more)" if more > 0 else "")) from None
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    path = Path(path)
+def read_yaml_file(path: Path, fault: Callable[[str, str], Exception]) -> Any:
+    """The YAML data of a file; an unreadable file or a syntax error becomes ``fault(where, message)``
+    (where: "(file)" or "line L, column C"), so every YAML input reports faults the same way."""
     try:
         text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioError(str(path), "(file)", e.strerror or str(e)) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise fault("(file)", getattr(e, "strerror", None) or str(e)) from None
     try:
-        data = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "(file)"
-        raise ScenarioError(str(path), where, f"YAML syntax error: {getattr(e, 'problem', None) or e}") from None
+        raise fault(where, f"YAML syntax error: {getattr(e, 'problem', None) or e}") from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    path = Path(path)
+    data = read_yaml_file(path, lambda where, msg: ScenarioError(str(path), where, msg))
     return parse_scenario(data, str(path))
 
 
