@@ -31,11 +31,10 @@ from typing import Annotated, Any
 
 import numpy as np
 import pandas as pd
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from knoxel.errors import KnoxelError
-from knoxel.scenario import Desk, ObjectKnowledge, _first_error, _KeyFault
+from knoxel.scenario import Desk, ObjectKnowledge, _first_error, _KeyFault, read_yaml_file
 from knoxel.store import ArtifactRef, Store
 
 IMPORT_STAGE = "import"
@@ -145,16 +144,7 @@ def parse_recording(data: Any, source: str = "<objects>") -> Recording:
 def load_recording(path: str | Path) -> Recording:
     """The objects file, checked completely; RecordingError (file, key path, fault) if broken."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise RecordingError(path, "(file)", getattr(e, "strerror", None) or str(e)) from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "(file)"
-        raise RecordingError(path, where, f"YAML syntax error: {getattr(e, 'problem', None) or e}") from None
+    data = read_yaml_file(path, lambda where, msg: RecordingError(path, where, msg))
     return parse_recording(data, str(path))
 
 
