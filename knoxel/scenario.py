@@ -195,6 +195,9 @@ class Reproduction(_Strict):
 class Scenario(_Strict):
     name: str = Field(pattern=r"^[a-z0-9_-]+$")
     description: str | None = None
+    # Optional: the concept family a generated scenario was drawn from (`knoxel generate`);
+    # sweeps tabulate pass rates by it. Never read by the learner.
+    family: str | None = Field(None, pattern=r"^[a-z0-9_+-]+$")
     seed: int
     vision: Vision = Vision()
     desks: Annotated[list[Desk], Field(min_length=1)]
