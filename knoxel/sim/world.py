@@ -383,6 +383,20 @@ class World:
         """Whether the straight base path a-b keeps ``grow`` away from every desk footprint."""
         return not any(_segment_hits_rect(a, b, *self.desk_rect(d, grow)) for d in self.desks)
 
+    def face_centre(self, obj_id: str) -> np.ndarray:
+        """World xy of the centroid of the object's top (and bottom) face.
+
+        A cube's or cylinder's is its centre; a prism's is the centroid of its triangle, a sixth
+        of the triangle's height off the bounding-box centre: where its weight bears and where
+        an object set on it is best supported.
+        """
+        o, ps = self.objects[obj_id], self.pose(obj_id)
+        if o.spec.shape != "prism":
+            return ps.xy
+        c, s = math.cos(ps.yaw), math.sin(ps.yaw)
+        u, v = o.com[0], o.com[1]
+        return ps.xy + np.array([c * u - s * v, s * u + c * v])
+
     def top_of(self, obj_id: str) -> float:
         return self.pose(obj_id).z + self.objects[obj_id].half_height
 
@@ -411,16 +425,21 @@ class World:
                 for u, v in pallet_layout(o.extent, o.spec.capacity or 1, self.params.pallet_wall)]
 
     def free_slot(self, pallet_id: str, ignore: Iterable[str] = ()) -> np.ndarray | None:
-        """A slot of the pallet that no object inside it occupies, or None when it is full."""
-        inside = [i for i in self.objects if i != pallet_id and i not in set(ignore) and self.is_in(i, pallet_id, still=False)]
-        o = self.objects[pallet_id]
+        """The first slot of the pallet that no object inside it occupies, or None when it is full.
+
+        Each object inside occupies the slot nearest its centre: the cells of ``pallet_layout``
+        are not square in general (3 slots lay out as a 2x2 grid), so no fixed radius around a
+        slot says whether an object sits in it, but the nearest slot always does.
+        """
+        skip = set(ignore)
         slots = self.pallet_slots(pallet_id)
-        cells = pallet_layout(o.extent, o.spec.capacity or 1, self.params.pallet_wall)
-        half_cell = 0.5 * min(o.extent[0] - 2 * self.params.pallet_wall, o.extent[1] - 2 * self.params.pallet_wall) \
-            / max(1, int(math.sqrt(len(cells))))
-        taken = [self.pose(i).xy for i in inside]
-        for slot in slots:
-            if all(np.linalg.norm(slot - t) > half_cell for t in taken):
+        taken = set()
+        for i in self.objects:
+            if i != pallet_id and i not in skip and self.is_in(i, pallet_id, still=False):
+                xy = self.pose(i).xy
+                taken.add(min(range(len(slots)), key=lambda k: float(np.linalg.norm(slots[k] - xy))))
+        for k, slot in enumerate(slots):
+            if k not in taken:
                 return slot
         return None
 
@@ -429,10 +448,9 @@ class World:
 
     # ------------------------------------------------------------------ relations (true poses)
     def is_on(self, a: str, b: str, still: bool = True) -> bool:
-        """``a`` rests on top of ``b``: centres aligned in xy, bottom of a on top of b, upright."""
-        pa, pb = self.pose(a), self.pose(b)
+        """``a`` rests on top of ``b``: face centroids aligned in xy, bottom of a on top of b, upright."""
         pr = self.params
-        ok = (np.linalg.norm(pa.xy - pb.xy) <= pr.on_xy_tolerance
+        ok = (np.linalg.norm(self.face_centre(a) - self.face_centre(b)) <= pr.on_xy_tolerance
               and abs(self.bottom_of(a) - self.top_of(b)) <= pr.z_tolerance
               and self.tilt(a) < 0.15)
         return bool(ok and (not still or self.is_still(a)))
