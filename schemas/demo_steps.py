@@ -16,4 +16,8 @@ class DemoSteps(Table):
     t_grasp: Series[float] = col("time the object was grasped (s since demo start)", ge=0)
     t_release: Series[float] = col("time the object was released (s)", ge=0)
     t_rest: Series[float] = col("time the object came to rest after release (s)", ge=0)
-    succeeded: Series[bool] = col("the simulator's verdict that the step's relation holds at rest")
+    succeeded: Series[bool] = col("the simulator's verdict, right after the step came to rest, that its relation "
+                                  "holds (the demonstrator recorded no attempt with a failed step)")
+    held_at_end: Series[bool] = col("the simulator's verdict that the step's relation still holds at the end of "
+                                    "the demonstration")
+    attempts: Series[int] = col("performances of this demonstration it took; the recorded one is the last", ge=1)

@@ -22,7 +22,7 @@ import inspect
 import json
 import time
 import uuid
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any, Callable
@@ -71,6 +71,8 @@ class StageContext:
     spec: RunSpec
     params: dict[str, Any]
     inputs: dict[str, ArtifactRef]
+    # facts of this run a stage reports in its manifest (the simulator: attempts per demonstration)
+    notes: dict[str, Any] = field(default_factory=dict)
 
     def load(self, name: str) -> Any:
         if name not in self.inputs:
@@ -167,6 +169,7 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
         "cache_key": key,
         "seconds": round(time.time() - started, 3),
         "scenario": spec.scenario_path,
+        **({"notes": ctx.notes} if ctx.notes else {}),
     }
     return store.commit(stage.name, outputs, manifest), True
 

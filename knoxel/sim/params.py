@@ -13,8 +13,12 @@ class SimParams(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     # physics
-    physics_hz: float = Field(120.0, gt=0, description="physics steps per simulated second")
-    solver_iterations: int = Field(30, ge=1, description="constraint solver iterations per physics step")
+    # Towers of five mixed shapes need both: at 120 Hz with 30 iterations, a third of five-level
+    # towers set down exactly by hand (no robot) fell or kept creeping; at 120 Hz, 60 and 80
+    # iterations still left one in 30 creeping (cylinder contacts rock); 240 Hz with 40
+    # iterations left none in 32, at less cost than 120 Hz with 100 iterations.
+    physics_hz: float = Field(240.0, gt=0, description="physics steps per simulated second")
+    solver_iterations: int = Field(40, ge=1, description="constraint solver iterations per physics step")
     gravity: float = Field(9.81, gt=0, description="gravity magnitude (m/s^2), pointing down -z")
     friction: float = Field(0.7, ge=0, description="lateral friction of objects, desks and gripper")
     object_density: float = Field(600.0, gt=0, description="density of cubes, cylinders and prisms (kg/m^3)")
@@ -35,12 +39,38 @@ class SimParams(BaseModel):
     release_gap: float = Field(0.004, ge=0, description="gap between a carried object's bottom and its support when released (m)")
     grip_time: float = Field(0.3, gt=0, description="time to close or open the gripper (s)")
     ik_hz: float = Field(30.0, gt=0, description="rate at which the arm trajectory is solved with IK; joints are interpolated between (Hz)")
+    # arm and gripper (the names the robot's code uses for what were bare numbers)
+    reach_min: float = Field(0.28, gt=0, description="nearest horizontal reach of the hand from the arm base for top-down grasps (m)")
+    reach_max: float = Field(0.76, gt=0, description="farthest horizontal reach of the hand from the arm base (m)")
+    reach_angle: float = Field(75.0, gt=0, le=180, description="largest angle of a reached point off the base's heading (deg)")
+    stand_spacing: float = Field(0.05, gt=0, description="spacing of the candidate working poses along a desk side (m)")
+    turn_cost: float = Field(0.3, ge=0, description="base turning cost in choosing a working pose, per radian (m/rad)")
+    path_margin: float = Field(0.02, ge=0, description="gap kept between the base footprint and a desk on base paths (m)")
+    joint_speed: float = Field(1.2, gt=0, description="peak joint speed of joint-space arm moves (rad/s)")
+    min_motion_time: float = Field(0.25, gt=0, description="shortest duration of a hand motion (s)")
+    min_joint_time: float = Field(0.2, gt=0, description="shortest duration of a joint-space move or base drive (s)")
+    grasp_below_top: float = Field(0.02, ge=0, description="how far below an object's top the fingers close (m)")
+    grasp_descent_factor: float = Field(0.5, gt=0, le=1, description="hand speed of the final grasp descent over approach_speed")
+    finger_play: float = Field(0.015, ge=0, description="extra opening of each finger over the object's half width on approach (m)")
+    finger_squeeze: float = Field(0.001, ge=0, description="each finger closes this far inside the object's half width (m)")
+    grasp_force: float = Field(60.0, gt=0, description="strongest force the grasp holds before it slips (N)")
+    lift_min: float = Field(0.08, gt=0, description="least height a picked object is lifted by (m)")
+    pause_before_release: float = Field(0.1, ge=0, description="the hand holds still this long before it opens (s)")
+    grip_loosen: float = Field(0.003, ge=0, description="how far each finger opens on release (m)")
+    retreat_rise: float = Field(0.08, ge=0, description="least rise of the hand after a release (m)")
+    retreat_above_carry: float = Field(0.05, ge=0, description="the hand rises at least this far above the carry height after a release (m)")
+    rest_confirm: float = Field(0.1, gt=0, description="a released object must stay still this long to count as at rest (s)")
     robot_hits_objects: bool = Field(True, description="robot links collide with objects it does not carry")
     # timing of demonstrations
     start_rest: float = Field(1.5, ge=1.0, description="rest before the first demonstration step (s)")
     rest_time: float = Field(1.5, ge=1.0, description="rest of everything after each step once the object is still (s)")
     settle_speed: float = Field(0.005, gt=0, description="an object whose speed is below this is at rest (m/s)")
     max_settle: float = Field(3.0, gt=0, description="longest wait for an object to come to rest after release (s)")
+    demo_attempts: int = Field(3, ge=1, description="performances of a demonstration before a failed one stops the run")
+    demo_fault_attempts: int = Field(
+        0, ge=0, description="for tests and demos: in this many first attempts of every demonstration, the first "
+        "step's object is dropped halfway through its carry (a real fault, through the physics)")
+    end_rest_margin: float = Field(0.1, ge=0, description="extra recorded time after the final rest of a demonstration (s)")
     placement_jitter: float = Field(0.002, ge=0, description="std dev of a random xy offset of the demonstrator's placements (m)")
     # effect checks
     on_xy_tolerance: float = Field(0.02, gt=0, description="largest xy offset of a source centre from its target's for 'on' (m)")

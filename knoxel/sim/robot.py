@@ -24,8 +24,15 @@ FINGERS = [9, 10]
 IK_JOINTS = ARM + FINGERS
 TCP = 11  # panda_grasptarget: between the finger pads
 HOME = [0.0, -0.5, 0.0, -2.6, 0.0, 2.1, math.pi / 4]
+# Posture for driving and after a put-down: the hand folded back high over the base, every link
+# from the elbow on within 0.23 m ahead of the base centre and above 1.13 m, so clear of every
+# desk (the base stands 0.25 m off) and of a five-level tower. At HOME the hand reaches 0.13 m
+# over a desk edge at 0.97 m: it knocked towers down while the base turned, and when the hand
+# collided again with the object it had just set down.
+TUCK = [0.0, -1.2, 0.0, -2.6, 0.0, 1.6, math.pi / 4]
 REST = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, math.pi / 4, 0.02, 0.02]
-REACH = (0.28, 0.76)  # horizontal reach of the TCP from the arm base for top-down grasps (m)
+FINGER_OPEN = 0.04  # the Panda's widest finger opening, each finger from the centre (m)
+MIN_JERK_PEAK = 1.875  # peak speed of a minimum-jerk profile over its mean speed
 
 
 def _min_jerk(tau: float) -> float:
@@ -126,8 +133,9 @@ class Robot:
         self._upper = [i[9] for i in info]
         self._ranges = [u - lo for u, lo in zip(self._upper, self._lower)]
         self.q = np.array(HOME, dtype=float)
-        self.finger = 0.04
+        self.finger = FINGER_OPEN
         self.held: _Held | None = None
+        self._grasp_offset: np.ndarray | None = None  # TCP - believed object centre, for a perceived grasp
         self._watch: list[_Settle] = []
         self.desk = desk
         self.base = self.park_pose(desk)
@@ -239,7 +247,8 @@ class Robot:
         dist = float(np.linalg.norm(goal - start))
         f0 = self.finger
         f1 = f0 if finger is None else finger
-        duration = max(1.875 * dist / speed, 0.25 if dist > 1e-4 else 0.0, pr.grip_time if f1 != f0 else 0.0)
+        duration = max(MIN_JERK_PEAK * dist / speed, pr.min_motion_time if dist > 1e-4 else 0.0,
+                       pr.grip_time if f1 != f0 else 0.0)
         n = int(math.ceil(duration * pr.physics_hz))
         if n == 0:
             return True
@@ -260,12 +269,13 @@ class Robot:
                 return False
         return True
 
-    def _joint_move(self, q_goal, finger: float | None = None, rate: float = 1.2) -> None:
+    def _joint_move(self, q_goal, finger: float | None = None) -> None:
         q0 = self.q.copy()
         q_goal = np.asarray(q_goal, dtype=float)
         f0 = self.finger
         f1 = f0 if finger is None else finger
-        duration = max(1.875 * float(np.max(np.abs(q_goal - q0))) / rate, 0.2)
+        pr = self.params
+        duration = max(MIN_JERK_PEAK * float(np.max(np.abs(q_goal - q0))) / pr.joint_speed, pr.min_joint_time)
         n = int(math.ceil(duration * self.params.physics_hz))
         for k in range(1, n + 1):
             s = _min_jerk(k / n)
@@ -287,9 +297,10 @@ class Robot:
         hx, hy = d.size[0] / 2, d.size[1] / 2
         so = self.params.stand_off
         poses = []
-        for u in np.linspace(-hx, hx, max(2, int(2 * hx / 0.05) + 1)):
+        step = self.params.stand_spacing
+        for u in np.linspace(-hx, hx, max(2, int(2 * hx / step) + 1)):
             poses += [BasePose(cx + u, cy - hy - so, math.pi / 2), BasePose(cx + u, cy + hy + so, -math.pi / 2)]
-        for v in np.linspace(-hy, hy, max(2, int(2 * hy / 0.05) + 1)):
+        for v in np.linspace(-hy, hy, max(2, int(2 * hy / step) + 1)):
             poses += [BasePose(cx - hx - so, cy + v, 0.0), BasePose(cx + hx + so, cy + v, math.pi)]
         return sorted(poses, key=lambda b: math.dist((b.x, b.y), xy))
 
@@ -302,7 +313,7 @@ class Robot:
                 def cost(b: BasePose) -> float:
                     path = self._plan_path(self.base.xy, b.xy)
                     length = sum(float(np.linalg.norm(q - p_)) for p_, q in zip(path, path[1:]))
-                    return length + 0.3 * abs(_wrap(b.yaw - self.base.yaw))
+                    return length + self.params.turn_cost * abs(_wrap(b.yaw - self.base.yaw))
                 return min(ok, key=cost)
         return self.stand_poses(desk_id, xys[0])[0]
 
@@ -311,17 +322,18 @@ class Robot:
         d = np.asarray(xy[:2]) - b.xy
         r = float(np.linalg.norm(d))
         ang = abs(_wrap(math.atan2(d[1], d[0]) - b.yaw))
-        return REACH[0] <= r <= REACH[1] and ang < math.radians(75)
+        pr = self.params
+        return pr.reach_min <= r <= pr.reach_max and ang < math.radians(pr.reach_angle)
 
     def _plan_path(self, a, b) -> list[np.ndarray]:
         """A base path from a to b around the desks (shortest over desk-ring corners)."""
         w, pr = self.world, self.params
-        grow = pr.base_size / 2 + 0.02
+        grow = pr.base_size / 2 + pr.path_margin
         if w.path_clear(a, b, grow):
             return [np.asarray(a), np.asarray(b)]
         nodes = [np.asarray(a, float), np.asarray(b, float)]
         for did in w.desks:
-            lo, hi = w.desk_rect(did, pr.stand_off + 0.01)
+            lo, hi = w.desk_rect(did, pr.stand_off + pr.path_margin / 2)
             nodes += [np.array(c) for c in ((lo[0], lo[1]), (lo[0], hi[1]), (hi[0], lo[1]), (hi[0], hi[1]))]
         dist = {0: 0.0}
         prev: dict[int, int] = {}
@@ -355,8 +367,9 @@ class Robot:
         dyaw = _wrap(goal.yaw - start.yaw)
         speed = pr.carry_speed if self.held else pr.drive_speed
         reach = float(np.linalg.norm((self.tcp() - np.array([start.x, start.y, 0]))[:2]))
-        duration = max(1.875 * length / speed, 1.875 * abs(dyaw) * max(reach, 0.3) / speed,
-                       1.875 * (length + abs(dyaw) * reach) / (speed * 1.5), 0.2)
+        # the hand, not only the base centre, keeps to the speed limit while the base turns
+        duration = max(MIN_JERK_PEAK * length / speed, MIN_JERK_PEAK * abs(dyaw) * max(reach, pr.reach_min) / speed,
+                       MIN_JERK_PEAK * (length + abs(dyaw) * reach) / (speed * 1.5), pr.min_joint_time)
         n = int(math.ceil(duration * pr.physics_hz))
         cum = np.concatenate([[0.0], np.cumsum(seg)])
         for k in range(1, n + 1):
@@ -379,7 +392,7 @@ class Robot:
             return
         best = self.choose_stand(desk, need)
         if not self.held:
-            self._joint_move(HOME)
+            self._joint_move(TUCK)
         self._drive(best)
         self.desk = desk
 
@@ -401,7 +414,7 @@ class Robot:
         """Drive to ``desk`` and wait at its park pose (arm home, or still holding)."""
         t0 = self.world.time
         if not self.held:
-            self._joint_move(HOME)
+            self._joint_move(TUCK)
         self._drive(self.park_pose(desk))
         self.desk = desk
         return SkillResult(True, "drive_to", target=desk, t_start=t0, t_end=self.world.time)
@@ -410,11 +423,17 @@ class Robot:
         """Drive to the park pose of the current desk with the arm home."""
         return self.drive_to(self.desk)
 
-    def pick(self, obj: str, then: Sequence[float] | str | None = None) -> SkillResult:
+    def pick(self, obj: str, then: Sequence[float] | str | None = None, at: Sequence[float] | None = None,
+             clear_top: float | None = None) -> SkillResult:
         """Grasp ``obj`` from above and lift it clear of everything on its desk.
 
         ``then`` (a world xy, or an object id) is where the object will go next: the robot
         prefers a working pose that reaches both, so that it need not drive while carrying.
+        ``at`` (world xyz) is where the robot believes the object's centre is, and
+        ``clear_top`` (world z) the highest top on its desk, as its camera perceives them; the
+        hand then goes there, square to the desk (the camera gives no yaw), and the later
+        ``place_*`` keep steering by that belief. Without them the robot aims by the
+        simulator's truth (the demonstrating robot).
         """
         w, pr = self.world, self.params
         t0 = w.time
@@ -423,28 +442,32 @@ class Robot:
         o = w.objects[obj]
         if o.spec.shape == "pallet":
             return SkillResult(False, "pick", obj, t_start=t0, t_end=t0, note="the robot does not carry pallets")
-        ps = w.pose(obj)
         if isinstance(then, str):
             then = w.pose(then).xy if then in w.objects else None
-        self._go_stand(ps.xy, then)
-        ps = w.pose(obj)
-        desk = w.object_desk(obj)
-        # hand yaw: the object's face direction nearest to the arm's heading
-        k = round(_wrap(self.base.yaw - ps.yaw) / (math.pi / 2))
-        self._hand_yaw = _wrap(ps.yaw + k * math.pi / 2)
+        believed = at is not None
+        c = np.asarray(at, dtype=float) if believed else self._centre(obj)
+        self._go_stand(c[:2], then)
+        if not believed:
+            c = self._centre(obj)
+        desk = w.desk_at(c[:2]) or w.nearest_desk(c[:2])
+        # hand yaw: the object's face direction nearest to the arm's heading (believed: square to the desk)
+        yaw = 0.0 if believed else w.pose(obj).yaw
+        k = round(_wrap(self.base.yaw - yaw) / (math.pi / 2))
+        self._hand_yaw = _wrap(yaw + k * math.pi / 2)
         width = min(o.extent[0], o.extent[1])
-        grasp_dz = max(0.0, o.half_height - 0.02)
-        carry_bottom = self._clear_top(desk, exclude=obj) + pr.clearance
-        z_carry = max(carry_bottom + o.half_height, ps.z + 0.08)
-        above = np.array([ps.x, ps.y, z_carry + grasp_dz])
+        grasp_dz = max(0.0, o.half_height - pr.grasp_below_top)
+        top = clear_top if clear_top is not None else self._clear_top(desk, exclude=obj)
+        z_carry = max(top + pr.clearance + o.half_height, c[2] + pr.lift_min)
+        above = np.array([c[0], c[1], z_carry + grasp_dz])
         self._robot_collides_with(obj, False)
-        self._hand_line(above, pr.approach_speed, finger=min(0.04, width / 2 + 0.015))
-        self._hand_line([ps.x, ps.y, ps.z + grasp_dz], pr.approach_speed * 0.5)
-        self._hand_line(self.tcp(), pr.approach_speed, finger=width / 2 - 0.001)  # close the gripper
+        self._hand_line(above, pr.approach_speed, finger=min(FINGER_OPEN, width / 2 + pr.finger_play))
+        self._hand_line([c[0], c[1], c[2] + grasp_dz], pr.approach_speed * pr.grasp_descent_factor)
+        self._hand_line(self.tcp(), pr.approach_speed, finger=width / 2 - pr.finger_squeeze)  # close the gripper
         t_grasp = w.time
         self._attach(obj, width)
+        self._grasp_offset = self.tcp() - c if believed else None
         self._hand_line(above, pr.carry_speed)
-        ok = self.held is not None and w.pose(obj).z > ps.z + 0.02
+        ok = self.held is not None and w.pose(obj).z > c[2] + pr.lift_min / 4
         return SkillResult(bool(ok), "pick", obj, t_start=t0, t_end=w.time, t_grasp=t_grasp)
 
     def _attach(self, obj: str, width: float) -> None:
@@ -458,43 +481,70 @@ class Robot:
         c = p.createConstraint(self.arm, TCP, body, -1, p.JOINT_FIXED, [0, 0, 0], rel_pos, [0, 0, 0],
                                parentFrameOrientation=rel_orn, childFrameOrientation=[0, 0, 0, 1],
                                physicsClientId=cid)
-        p.changeConstraint(c, maxForce=60.0, physicsClientId=cid)
+        p.changeConstraint(c, maxForce=self.params.grasp_force, physicsClientId=cid)
         self.held = _Held(obj=obj, constraint=c, width=width)
+
+    def _centre(self, obj: str) -> np.ndarray:
+        ps = self.world.pose(obj)
+        return np.array([ps.x, ps.y, ps.z])
+
+    def _carried_offset(self, obj: str) -> np.ndarray:
+        """The TCP relative to the carried object's centre: as believed at the grasp, else by truth."""
+        return self._grasp_offset if self._grasp_offset is not None else self.tcp() - self._centre(obj)
 
     def _release(self) -> float:
         p.removeConstraint(self.held.constraint, physicsClientId=self.cid)
         self.held = None
+        self._grasp_offset = None
         return self.world.time
 
-    def place_on(self, obj: str, target: str, drop_at_fraction: float | None = None) -> SkillResult:
-        """Put the held ``obj`` down on top of ``target``, centred on it."""
+    def place_on(self, obj: str, target: str, drop_at_fraction: float | None = None,
+                 support: tuple[Sequence[float], float] | None = None, clear_top: float | None = None) -> SkillResult:
+        """Put the held ``obj`` down on top of ``target``, centred on it.
+
+        ``support``: (world xy, top z) of the target as perceived; else the simulator's truth."""
         w = self.world
         if target not in w.objects:
             return self._fail("place_on", obj, target, f"unknown target {target!r}")
-        tp = w.pose(target)
-        goal_xy = tp.xy + self._jitter()
-        goal_z = w.top_of(target) + w.objects[obj].half_height
-        return self._place("place_on", obj, target, goal_xy, goal_z, lambda: w.is_on(obj, target), drop_at_fraction)
+        if support is not None:
+            goal_xy = np.asarray(support[0], dtype=float) + self._jitter()
+            goal_z = float(support[1]) + w.objects[obj].half_height
+        else:
+            # the face centroids meet (a prism's is not its bounding-box centre): the carried object's
+            # weight bears on the middle of the support, where a tower tolerates the most error
+            own = w.face_centre(obj) - w.pose(obj).xy
+            goal_xy = w.face_centre(target) - own + self._jitter()
+            goal_z = w.top_of(target) + w.objects[obj].half_height
+        return self._place("place_on", obj, target, goal_xy, goal_z, lambda: w.is_on(obj, target), drop_at_fraction,
+                           clear_top)
 
-    def place_in(self, obj: str, pallet: str, drop_at_fraction: float | None = None) -> SkillResult:
-        """Put the held ``obj`` into a free slot of ``pallet``."""
+    def place_in(self, obj: str, pallet: str, drop_at_fraction: float | None = None,
+                 slot: tuple[Sequence[float], float] | None = None, clear_top: float | None = None) -> SkillResult:
+        """Put the held ``obj`` into a free slot of ``pallet``.
+
+        ``slot``: (world xy, floor z) of a slot the robot perceives free; else the simulator's truth."""
         w = self.world
         if pallet not in w.objects or w.objects[pallet].spec.shape != "pallet":
             return self._fail("place_in", obj, pallet, f"{pallet!r} is not a pallet")
-        slot = w.free_slot(pallet, ignore=[obj])
-        if slot is None:
-            return self._fail("place_in", obj, pallet, f"pallet {pallet!r} is full")
-        goal_z = w.pallet_interior(pallet)[2] + w.objects[obj].half_height
-        return self._place("place_in", obj, pallet, slot + self._jitter(), goal_z, lambda: w.is_in(obj, pallet),
-                           drop_at_fraction)
+        if slot is not None:
+            xy, floor = np.asarray(slot[0], dtype=float), float(slot[1])
+        else:
+            xy, floor = w.free_slot(pallet, ignore=[obj]), w.pallet_interior(pallet)[2]
+            if xy is None:
+                return self._fail("place_in", obj, pallet, f"pallet {pallet!r} is full")
+        goal_z = floor + w.objects[obj].half_height
+        return self._place("place_in", obj, pallet, xy + self._jitter(), goal_z, lambda: w.is_in(obj, pallet),
+                           drop_at_fraction, clear_top)
 
-    def place_at(self, obj: str, desk: str, xy: Sequence[float], drop_at_fraction: float | None = None) -> SkillResult:
+    def place_at(self, obj: str, desk: str, xy: Sequence[float], drop_at_fraction: float | None = None,
+                 clear_top: float | None = None) -> SkillResult:
         """Put the held ``obj`` down on ``desk`` at desk-relative ``xy``."""
         w = self.world
         d = w.desks[desk]
         goal_xy = np.array([d.xy[0] + xy[0], d.xy[1] + xy[1]]) + self._jitter()
         goal_z = w.desk_top + w.objects[obj].half_height
-        return self._place("place_at", obj, desk, goal_xy, goal_z, lambda: w.is_at(obj, desk, xy), drop_at_fraction)
+        return self._place("place_at", obj, desk, goal_xy, goal_z, lambda: w.is_at(obj, desk, xy), drop_at_fraction,
+                           clear_top)
 
     def _jitter(self) -> np.ndarray:
         if self.jitter <= 0:
@@ -506,7 +556,7 @@ class Robot:
         return SkillResult(False, action, obj, target, t_start=t, t_end=t, note=note)
 
     def _place(self, action: str, obj: str, target: str, goal_xy, goal_z: float, holds: Callable[[], bool],
-               drop_at_fraction: float | None) -> SkillResult:
+               drop_at_fraction: float | None, clear_top: float | None = None) -> SkillResult:
         w, pr = self.world, self.params
         t0 = w.time
         if not self.held or self.held.obj != obj:
@@ -514,9 +564,9 @@ class Robot:
         o = w.objects[obj]
         self._go_stand(goal_xy)
         desk = w.desk_at(goal_xy) or w.nearest_desk(goal_xy)
-        ps = w.pose(obj)
-        offset = self.tcp() - np.array([ps.x, ps.y, ps.z])  # TCP relative to the carried centre
-        carry_bottom = max(self._clear_top(desk, exclude=obj) + pr.clearance, ps.z - o.half_height)
+        offset = self._carried_offset(obj)
+        top = clear_top if clear_top is not None else self._clear_top(desk, exclude=obj)
+        carry_bottom = max(top + pr.clearance, self.tcp()[2] - offset[2] - o.half_height)
         z_carry = carry_bottom + o.half_height
         above = np.array([goal_xy[0], goal_xy[1], z_carry]) + offset
         dropped = False
@@ -528,22 +578,22 @@ class Robot:
         if not self._hand_line(above, pr.carry_speed, on_progress=maybe_drop):
             dropped = True
         if not dropped:
-            ps = w.pose(obj)
-            offset = self.tcp() - np.array([ps.x, ps.y, ps.z])
+            offset = self._carried_offset(obj)
             release = np.array([goal_xy[0], goal_xy[1], goal_z + pr.release_gap]) + offset
             # Set down at carry speed: a slow descent (< 0.07 m/s) would read as rest to the
             # camera, and the key frame would catch the object still hovering.
             self._hand_line(release, pr.carry_speed)
-            self._hold_still(0.1)
+            self._hold_still(pr.pause_before_release)
         t_release = self._release()
         self._watch = [_Settle(obj)]
-        self._hand_line(self.tcp(), pr.approach_speed, finger=min(0.04, self.finger + 0.003))  # loosen the grip
+        self._hand_line(self.tcp(), pr.approach_speed, finger=min(FINGER_OPEN, self.finger + pr.grip_loosen))
         top = self.tcp()
-        self._hand_line([top[0], top[1], max(top[2] + 0.08, z_carry + 0.05)], pr.approach_speed)
-        self._joint_move(HOME)
+        self._hand_line([top[0], top[1], max(top[2] + pr.retreat_rise, z_carry + pr.retreat_above_carry)],
+                        pr.approach_speed)
+        self._joint_move(TUCK)  # clear of the object before it collides with the hand again
         self._robot_collides_with(obj, True)
         t_end = w.time + pr.max_settle
-        need = 0.1
+        need = pr.rest_confirm
         while w.time < t_end:
             s = self._watch[0].since
             if s is not None and w.time - s >= need:
