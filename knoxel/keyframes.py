@@ -20,6 +20,11 @@ Pipeline, per demonstration and object:
    on it) belongs to it, and the OMU lasts until that run ends too; runs of different objects
    that merely overlap (one picked up while another is still being set down) stay separate
    OMUs. The source is the object that travelled furthest (integral of its smoothed speed).
+   An object that stops *unsupported in mid-air* has not come to rest (a carry paused while
+   the robot's base repositions): given the objects' extents, runs of one object are also
+   bridged over a pause of any length during which it hung in the air (``airborne``: its
+   bottom above the lowest start level and on no other object's top or inside it), so such
+   a pause never splits one manipulation into several OMUs.
 5. **Key frames.** The key frame of an OMU is the first kept frame after its last motion
    frame. Every object's position is averaged over ``n_average`` full-rate frames from the
    key frame on (never reaching into the next OMU).
@@ -89,6 +94,7 @@ class KeyframeParams(BaseModel):
     n_average: int = Field(15, ge=1, description="full-rate frames from the key frame on over which object positions are averaged")
     noise_adaptive: bool = Field(True, description="measure the camera's position noise in the recording (estimate_noise) and, when it exceeds noise_reference_sigma, average the skipped frames into each kept frame, widen the LWR window and average key frame positions over more frames so the smoothed noise stays at the reference level; changes nothing up to the reference")
     noise_reference_sigma: float = Field(0.006, gt=0, description="position noise per axis (m) up to which the defaults are used as they are (the worst camera they are designed for: 0.006 m; the paper's is 0.0033)")
+    support_tolerance: float = Field(0.015, gt=0, description="an object whose smoothed bottom is within this (m) of the demonstration's lowest start level, or of the top of an object beneath it, is supported; otherwise, above that level, it hangs in mid-air (airborne) and its pauses do not end a manipulation")
     block_average: bool = Field(False, description="average the full-rate frames around each kept frame (+-half a frame step) instead of skipping them; set by noise_adaptive when the noise is high")
 
     @model_validator(mode="after")
@@ -111,6 +117,8 @@ class Speeds(Table):
     vz: Series[float] = col("smoothed velocity, world z (m/s)")
     speed: Series[float] = col("norm of the smoothed velocity (m/s)", ge=0)
     moving: Series[bool] = col("smoothed speed above the threshold")
+    airborne: Series[bool] = col("unsupported in mid-air by the smoothed positions and the objects' extents "
+                                 "(always false when no extents were given)")
 
 
 def frame_step(frames_of_demo: pd.DataFrame, target_fps: float) -> int:
@@ -176,14 +184,56 @@ def adapted(frames: pd.DataFrame, params: KeyframeParams | None = None) -> Keyfr
     return params.model_copy(update=update)
 
 
-def object_speeds(frames: pd.DataFrame, params: KeyframeParams | None = None) -> pd.DataFrame:
-    """Raw and LWR-smoothed speed of every object at the kept frames (schema ``Speeds``)."""
+def _airborne(smoothed: dict[str, tuple[np.ndarray, np.ndarray]], sizes: pd.DataFrame | None,
+              tolerance: float) -> dict[str, np.ndarray]:
+    """Per object, per kept frame: does it hang unsupported in mid-air?
+
+    ``smoothed``: object -> (kept frame indices, smoothed xyz). Supported means its bottom is at
+    (or below) the lowest bottom of any object at the first kept frame (the desk level: objects
+    start on a desk), or on the top of an object whose footprint overlaps its own, or within
+    such an object's height (inside a pallet)."""
+    out = {o: np.zeros(len(f), dtype=bool) for o, (f, _) in smoothed.items()}
+    if sizes is None or not len(smoothed):
+        return out
+    ext = {str(r.object_id): np.array([r.size_x, r.size_y, r.size_z], float) for r in sizes.itertuples(index=False)}
+    if any(o not in ext for o in smoothed):
+        return out
+    frames = sorted(set().union(*[set(f.tolist()) for f, _ in smoothed.values()]))
+    at = {o: dict(zip(f.tolist(), ps)) for o, (f, ps) in smoothed.items()}
+    first = frames[0]
+    level = min(at[o][first][2] - ext[o][2] / 2 for o in at if first in at[o])
+    for o, (f, _) in smoothed.items():
+        for k, fr in enumerate(f.tolist()):
+            p = at[o][fr]
+            bottom = p[2] - ext[o][2] / 2
+            if bottom <= level + tolerance:
+                continue
+            held = False
+            for q, pos in at.items():
+                if q == o or fr not in pos:
+                    continue
+                r = pos[fr]
+                overlap = (abs(p[0] - r[0]) < (ext[o][0] + ext[q][0]) / 2 and abs(p[1] - r[1]) < (ext[o][1] + ext[q][1]) / 2)
+                if overlap and r[2] - ext[q][2] / 2 - tolerance <= bottom <= r[2] + ext[q][2] / 2 + tolerance:
+                    held = True
+                    break
+            out[o][k] = not held
+    return out
+
+
+def object_speeds(frames: pd.DataFrame, params: KeyframeParams | None = None,
+                  objects: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Raw and LWR-smoothed speed of every object at the kept frames (schema ``Speeds``).
+
+    ``objects``: the objects' extents (``demo``, ``object_id``, ``size_x/y/z``, schema
+    ``Objects``); with them, the ``airborne`` column says where an object hangs in mid-air."""
     frames = Frames.validate(frames)
     params = adapted(frames, params)
     out = []
     for demo, fd in frames.groupby("demo", sort=True):
         step = frame_step(fd, params.target_fps)
         kept = _block_means(fd, step) if params.block_average and step > 1 else fd[fd["frame"] % step == 0]
+        parts, smoothed = [], {}
         for obj, fo in kept.groupby("object_id", sort=True):
             fo = fo.sort_values("frame")
             t = fo["time"].to_numpy(float)
@@ -196,13 +246,21 @@ def object_speeds(frames: pd.DataFrame, params: KeyframeParams | None = None) ->
                 v = np.vstack([v[:1], v])  # frame 0 takes the first difference (raw speed only)
                 ps = np.column_stack([_smooth(t, p[:, k], params, kept_fps) for k in range(3)])
                 vs = np.gradient(ps, t, axis=0)
+                smoothed[str(obj)] = (fo["frame"].to_numpy(), ps)
             speed = np.linalg.norm(vs, axis=1)
-            out.append(pd.DataFrame({
+            parts.append(pd.DataFrame({
                 "demo": demo, "object_id": obj, "frame": fo["frame"].to_numpy(), "time": t,
                 "speed_raw": np.linalg.norm(v, axis=1),
                 "vx": vs[:, 0], "vy": vs[:, 1], "vz": vs[:, 2],
-                "speed": speed, "moving": speed > params.speed_threshold,
+                "speed": speed, "moving": speed > params.speed_threshold, "airborne": False,
             }))
+        sizes = None if objects is None else objects[objects["demo"] == demo] if "demo" in objects else objects
+        air = _airborne(smoothed, sizes, params.support_tolerance)
+        for part in parts:
+            obj = str(part["object_id"].iloc[0])
+            if obj in air:
+                part["airborne"] = air[obj]
+        out.extend(parts)
     cols = list(Speeds.to_schema().columns)
     df = pd.concat(out, ignore_index=True) if out else pd.DataFrame(columns=cols)
     return Speeds.validate(df[cols])
@@ -227,9 +285,12 @@ def _candidates(so: pd.DataFrame, params: KeyframeParams) -> list[dict]:
     # hysteresis: stretches above rest_speed, bridged over gaps up to merge_gap_s, are one run
     # when one of their frames exceeds the threshold (a slow final set-down after a fast carry
     # still belongs to the manipulation)
+    airborne = so["airborne"].to_numpy(bool)
     merged: list[list[int]] = []
     for i0, i1 in _runs(speed > params.rest_speed):
-        if merged and t[i0] - t[merged[-1][1]] <= params.merge_gap_s + 1e-9:
+        # a pause of any length in mid-air is no rest: the object is still being carried
+        if merged and (t[i0] - t[merged[-1][1]] <= params.merge_gap_s + 1e-9
+                       or airborne[merged[-1][1] + 1:i0].all()):
             merged[-1][1] = i1
         else:
             merged.append([i0, i1])
@@ -337,10 +398,13 @@ def estimate_noise(frames: pd.DataFrame, params: KeyframeParams | None = None) -
     return float(np.median(np.abs(np.concatenate(d2))) / (0.6745 * np.sqrt(6.0)))
 
 
-def extract_keyframes(frames: pd.DataFrame, params: KeyframeParams | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Frames -> (OMUs, key frames): ``object_speeds``, ``find_omus``, ``keyframe_positions``."""
+def extract_keyframes(frames: pd.DataFrame, params: KeyframeParams | None = None,
+                      objects: pd.DataFrame | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Frames -> (OMUs, key frames): ``object_speeds``, ``find_omus``, ``keyframe_positions``.
+
+    ``objects`` (their extents) lets a pause in mid-air not end a manipulation."""
     frames = Frames.validate(frames)
     params = adapted(frames, params)
-    omus = find_omus(object_speeds(frames, params), params)
+    omus = find_omus(object_speeds(frames, params, objects), params)
     return omus, keyframe_positions(frames, omus, params)
 

@@ -12,14 +12,14 @@ def run(ctx: StageContext) -> dict:
     from knoxel.keyframes import extract_keyframes, object_speeds
 
     p = ctx.config.keyframes
-    frames = ctx.load("frames")
-    omus, keyframes = extract_keyframes(frames, p)
-    figure = speed_figure(object_speeds(frames, p), omus, p)
+    frames, objects = ctx.load("frames"), ctx.load("objects")
+    omus, keyframes = extract_keyframes(frames, p, objects)  # extents: a carry paused in mid-air is one OMU
+    figure = speed_figure(object_speeds(frames, p, objects), omus, p)
     return {"omus": omus, "keyframes": keyframes, "speed_plot": figure}
 
 
 STAGE = Stage(
-    name="keyframes", inputs=("frames",), params=params, run=run,
+    name="keyframes", inputs=("frames", "objects"), params=params, run=run,
     code=("knoxel.keyframes", "knoxel.figures.speeds"),
     description="speeds, OMUs and key frames with averaged positions",
 )
