@@ -24,7 +24,7 @@ def run(ctx: StageContext) -> dict:
     from knoxel.execution import execute_plan, scene_png
     from knoxel.planning.planners import solve
     from knoxel.planning.task import build_task
-    from knoxel.sim import build_reproduction, derive_seed
+    from knoxel.sim import Body, build_reproduction, derive_seed, true_scene
 
     p = ctx.params
     concepts = ctx.load("concepts")
@@ -36,20 +36,23 @@ def run(ctx: StageContext) -> dict:
     world = build_reproduction(ctx.scenario, ctx.config.sim)
     try:
         before = scene_png(world)
-        result = execute_plan(world, world.robot, ctx.load("plan"), replan, ctx.config.execution,
+        # the executor gets the robot's body only; the exact final scene is taken here, for evaluation
+        result = execute_plan(Body(world, world.robot), ctx.load("plan"), replan, ctx.config.execution,
                               sigma=p["vision"]["sigma"], seed=derive_seed(p["seed"], "execute"), fps=p["vision"]["fps"])
+        final_truth = true_scene(world)
         after = scene_png(world)
     finally:
         world.close()
     return {
-        "execution_log": result.log, "final_scene": result.final_scene, "final_truth": result.final_truth,
+        "execution_log": result.log, "final_scene": result.final_scene, "final_truth": final_truth,
         "scene_before": before, "scene_after": after,
     }
 
 
 STAGE = Stage(
     name="execute", inputs=("plan", "concepts"), params=params, run=run, reads_scenario=True,
-    code=("knoxel.execution.executor", "knoxel.execution.render", "knoxel.sim.robot", "knoxel.sim.world",
+    code=("knoxel.execution.executor", "knoxel.execution.targets", "knoxel.execution.render", "knoxel.sim.body",
+          "knoxel.sim.robot", "knoxel.sim.arm", "knoxel.sim.base", "knoxel.sim.world",
           "knoxel.sim.reproduction", "knoxel.planning.planners", "knoxel.planning.task"),
     description="the learning robot executes the plan, checking each effect by perception, replanning",
 )

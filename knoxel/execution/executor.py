@@ -1,17 +1,18 @@
 """The learning robot executes a validated plan in the simulator and checks it by perception.
 
-Each PDDL action becomes robot skills (``knoxel.sim.Robot``):
+Each PDDL action becomes a skill of the robot's body (``knoxel.sim.Body``, the only handle the
+executor has on the simulated world: it gives no true pose):
 
 ================= ==================== ==============================================
 PDDL action       arguments            robot skill
 ================= ==================== ==============================================
 move              ?from ?to            ``drive_to(to)``
-pick              ?o ?d                ``pick(o, then=<where the next step puts it>)``
+pick              ?o ?d                ``pick(o, at=<perceived centre>, ...)``
 unstack           ?o ?b ?d             ``pick(o, ...)`` (from the top of block b)
 pick-from-pallet  ?o ?p ?d             ``pick(o, ...)``
 pick-from-place   ?o ?pl ?d            ``pick(o, ...)``
-place-on          ?o ?b ?d             ``place_on(o, b)``
-place-in          ?o ?p ?d             ``place_in(o, p)`` (a free slot of the pallet)
+place-on          ?o ?b ?d             ``place_on(o, b, <b's perceived centre and top>)``
+place-in          ?o ?p ?d             ``place_in(o, p, <a slot perceived free>)``
 place-on-desk     ?o ?d                ``place_at(o, d, <a free spot of desk d>)``
 place-at          ?o ?pl ?d            ``place_at(o, d, <xy of place pl>)``
 ================= ==================== ==============================================
@@ -23,7 +24,9 @@ them, it does not rename them); a place is ``<desk>_place_x<mm>_y<mm>`` (``place
 After every step the robot parks (after a put-down: its base would hide the desk from the
 camera), looks at the scene with the noisy camera (``perceive_scene``, a fresh derived seed
 per look) and checks the step's effect *from what it perceives*: ``on`` / ``in`` by the
-relation prototypes of ``knoxel.relations``, a desk position by the ``at`` context, a pick
+relation prototypes of ``knoxel.relations``, where to grasp and where to set down also
+from that look (``knoxel.execution.targets``), so the camera's noise can make it miss, and
+the next look sees that; a desk position by the ``at`` context, a pick
 by its gripper holding the object, a move by where its base is. Effects already achieved by
 earlier steps of the same plan are checked again on every look (a tower that fell over
 later is noticed). When an effect is not seen, the robot waits for things to come to rest,
@@ -38,7 +41,7 @@ from __future__ import annotations
 import json
 import re
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -47,7 +50,9 @@ from knoxel.execution.params import ExecParams
 from knoxel.planning.problem import place_constant
 from knoxel.progress import progress
 from knoxel.relations import AT_CONTEXT, classify, relation_features
-from knoxel.sim import Robot, World, derive_seed, perceive_scene, true_scene
+from knoxel.execution import targets
+from knoxel.scenario import Desk
+from knoxel.sim import Body, derive_seed
 
 LOG_COLUMNS = ["attempt", "step", "action", "arguments", "t_start", "t_end", "robot_desk", "observed", "poses", "note"]
 
@@ -68,8 +73,8 @@ class ExecutionResult:
     """What execution did and what the robot saw at the end.
 
     ``log``: a ``schemas.execution.ExecutionLog`` table; ``final_scene``: the ``Scene`` the
-    robot perceives at the end; ``final_truth``: the ``Scene`` of the simulator's exact poses
-    (EVALUATION ONLY); ``replans``: how many new plans were asked for and used;
+    robot perceives at the end (the caller takes the simulator's exact final scene itself, for
+    evaluation: the executor has no access to it); ``replans``: how many new plans were asked for and used;
     ``completed``: the last plan ran to its end with every effect observed (or the replanner
     found nothing left to do); ``failure``: why not ('' when completed); ``left_out``: objects
     the robot gave up on and left out of its replanning (on the floor, tipped over): a goal that
@@ -79,7 +84,6 @@ class ExecutionResult:
 
     log: pd.DataFrame
     final_scene: pd.DataFrame
-    final_truth: pd.DataFrame
     replans: int
     completed: bool = True
     failure: str = ""
@@ -121,7 +125,7 @@ def not_upright(scene: pd.DataFrame, desk_top: float, tolerance: float, floor_ma
     return scene.loc[low, "object_id"].astype(str).tolist()
 
 
-def free_spot(scene: pd.DataFrame, world: World, desk: str, obj: str, near: Sequence[float],
+def free_spot(scene: pd.DataFrame, desks: Mapping[str, Desk], desk: str, obj: str, near: Sequence[float],
               clearance: float, margin: float) -> tuple[float, float] | None:
     """A desk-relative xy on ``desk`` where ``obj`` fits clear of every perceived object there.
 
@@ -129,7 +133,7 @@ def free_spot(scene: pd.DataFrame, world: World, desk: str, obj: str, near: Sequ
     free when its footprint keeps ``clearance`` m from every other object's perceived footprint.
     Of the free ones, the one nearest the desk centre (ties: nearest ``near``, world xy).
     """
-    d = world.desks[desk]
+    d = desks[desk]
     origin = np.asarray(d.xy, float)
     me = scene.set_index("object_id").loc[obj]
     half = np.array([me.size_x, me.size_y]) / 2
@@ -151,11 +155,10 @@ def free_spot(scene: pd.DataFrame, world: World, desk: str, obj: str, near: Sequ
 
 
 class _Executor:
-    def __init__(self, world: World, robot: Robot, replan: Replan, params: ExecParams, sigma: float, seed: int,
-                 fps: float):
-        self.world, self.robot, self.replan = world, robot, replan
+    def __init__(self, body: Body, replan: Replan, params: ExecParams, sigma: float, seed: int, fps: float):
+        self.body, self.replan = body, replan
         self.params, self.sigma, self.seed, self.fps = params, sigma, seed, fps
-        self.t0 = world.time
+        self.t0 = body.time
         self.looks = 0
         self.rows: list[dict] = []
         self.scene: pd.DataFrame | None = None
@@ -166,10 +169,10 @@ class _Executor:
     def look(self, park: bool = True) -> pd.DataFrame:
         """Park (so the robot hides nothing from the desk cameras) and perceive the scene."""
         if park:
-            self.robot.park()
+            self.body.park()
         self.looks += 1
         seed = derive_seed(self.seed, "execute", "look", self.looks)
-        self.scene = perceive_scene(self.world, self.sigma, seed, self.params.n_frames, self.fps)
+        self.scene = self.body.look(self.sigma, seed, self.params.n_frames, self.fps)
         return self.scene
 
     def _rows(self, scene: pd.DataFrame) -> dict[str, pd.Series]:
@@ -194,14 +197,14 @@ class _Executor:
         if obj not in rows:
             return False, f"{obj} not seen"
         r = rows[obj]
-        gap = float(r.z - r.size_z / 2 - self.world.desk_top)
+        gap = float(r.z - r.size_z / 2 - self.body.desk_top)
         if r.desk != desk:
             return False, f"{obj} perceived at {r.desk}, not {desk}"
         if abs(gap) > self.params.contact_tolerance:
             where = "on the floor" if gap < -self.params.floor_margin else "not on the desk top"
             return False, f"{obj} {where} (bottom {gap:+.3f} m from the desk top)"
         if xy is not None:
-            origin = np.asarray(self.world.desks[desk].xy, float)
+            origin = np.asarray(self.body.desks[desk].xy, float)
             semi = 1.0 / np.sqrt(np.asarray(AT_CONTEXT.weights, float))[:2]
             rel = np.array([r.x, r.y]) - origin - np.asarray(xy, float)
             if float(np.sqrt(np.sum((rel / semi) ** 2))) > 1.0:
@@ -215,7 +218,7 @@ class _Executor:
         ``before``: the scene perceived before the step; a pick is seen when the gripper holds
         the object and the camera sees it lifted by ``lift_min`` or more since then.
         """
-        r = self.robot
+        r = self.body
         if action == "move":
             return (r.desk == args[1], "" if r.desk == args[1] else f"robot at {r.desk}, not {args[1]}")
         if action in PICKS:
@@ -239,12 +242,15 @@ class _Executor:
     # ------------------------------------------------------------------ acting
     def target_of(self, action: str, args: Sequence[str], spots: dict[int, tuple[str, tuple[float, float]]],
                   index: int) -> str | np.ndarray | None:
-        """Where a place step puts its object: an object id, or a world xy."""
-        if action in ("place-on", "place-in"):
-            return args[1]
+        """The world xy where a place step puts its object, as perceived (None where unknown)."""
+        if action == "place-on" and (self.scene.object_id == args[1]).any():
+            return targets.centre(self.scene, args[1])[:2]
+        if action == "place-in" and (self.scene.object_id == args[1]).any():
+            slot = targets.pallet_slot(self.scene, args[1], self.body.pallet_wall, exclude=(args[0],))
+            return slot[0] if slot is not None else targets.centre(self.scene, args[1])[:2]
         if action in ("place-on-desk", "place-at"):
             desk, xy = spots[index]
-            return np.asarray(self.world.desks[desk].xy, float) + np.asarray(xy, float)
+            return np.asarray(self.body.desks[desk].xy, float) + np.asarray(xy, float)
         return None
 
     def spot_for(self, action: str, args: Sequence[str]) -> tuple[str, tuple[float, float]] | None:
@@ -254,26 +260,43 @@ class _Executor:
             return (args[2] if len(args) > 2 else desk), xy
         desk = args[1]
         scene = self.scene
-        held = self.robot.holding  # in the air, at the robot: it takes no room on a desk
-        skip = set(on_floor(scene, self.world.desk_top, self.params.floor_margin)) | ({held} if held else set())
+        held = self.body.holding  # in the air, at the robot: it takes no room on a desk
+        skip = set(on_floor(scene, self.body.desk_top, self.params.floor_margin)) | ({held} if held else set())
         visible = scene[~scene.object_id.isin(skip - {args[0]})]
-        xy = free_spot(visible, self.world, desk, args[0], self.robot.base.xy, self.params.free_clearance,
+        xy = free_spot(visible, self.body.desks, desk, args[0], self.body.base_xy, self.params.free_clearance,
                        self.params.free_margin)
         return None if xy is None else (desk, xy)
 
+    def clear_top(self, desk: str, obj: str) -> float:
+        """The highest top the carried ``obj`` must clear at ``desk``, as last perceived."""
+        return targets.clear_top(self.scene, desk, self.body.desk_top, exclude=(obj,))
+
     def act(self, action: str, args: Sequence[str], then, spot, drop: float | None):
-        r = self.robot
+        """Run the step's skill, aimed by the last look; None when perception gives it no target."""
+        b, scene = self.body, self.scene
         if action == "move":
-            return r.drive_to(args[1])
+            return b.drive_to(args[1])
+        o = args[0]
         if action in PICKS:
-            return r.pick(args[0], then=then)
+            if not (scene.object_id == o).any():
+                return None
+            desk = str(scene.loc[scene.object_id == o, "desk"].iloc[0])
+            return b.pick(o, targets.centre(scene, o), self.clear_top(desk, o), then=then)
+        if action in ("place-on", "place-in") and not (scene.object_id == args[1]).any():
+            return None
         if action == "place-on":
-            return r.place_on(args[0], args[1], drop_at_fraction=drop)
+            desk = str(scene.loc[scene.object_id == args[1], "desk"].iloc[0])
+            return b.place_on(o, args[1], targets.centre(scene, args[1])[:2], targets.top(scene, args[1]),
+                              self.clear_top(desk, o), drop_at_fraction=drop)
         if action == "place-in":
-            return r.place_in(args[0], args[1], drop_at_fraction=drop)
+            slot = targets.pallet_slot(scene, args[1], b.pallet_wall, exclude=(o,))
+            if slot is None:
+                return None
+            desk = str(scene.loc[scene.object_id == args[1], "desk"].iloc[0])
+            return b.place_in(o, args[1], slot[0], slot[1], self.clear_top(desk, o), drop_at_fraction=drop)
         if spot is None:
             return None
-        return r.place_at(args[0], spot[0], spot[1], drop_at_fraction=drop)
+        return b.place_at(o, spot[0], spot[1], self.clear_top(spot[0], o), drop_at_fraction=drop)
 
     # ------------------------------------------------------------------ logging
     def log(self, attempt: int, step: int, action: str, args: Sequence[str], t_start: float, observed: bool,
@@ -281,8 +304,8 @@ class _Executor:
         poses = {str(r.object_id): [round(float(r.x), 5), round(float(r.y), 5), round(float(r.z), 5)]
                  for r in scene.itertuples(index=False)}
         self.rows.append(dict(attempt=attempt, step=int(step), action=action, arguments=list(args),
-                              t_start=float(t_start), t_end=float(self.world.time - self.t0),
-                              robot_desk=str(self.robot.desk), observed=bool(observed),
+                              t_start=float(t_start), t_end=float(self.body.time - self.t0),
+                              robot_desk=str(self.body.desk), observed=bool(observed),
                               poses=json.dumps(poses, sort_keys=True), note=note))
 
     # ------------------------------------------------------------------ one plan
@@ -300,7 +323,7 @@ class _Executor:
         note_prefix = first_note
         for i, (action, args) in enumerate(zip(actions, arguments)):
             step = int(steps.loc[i, "step"])
-            t_start = self.world.time - self.t0
+            t_start = self.body.time - self.t0
             notes = [note_prefix] if note_prefix else []
             note_prefix = ""
             then = None
@@ -326,7 +349,7 @@ class _Executor:
                 # know it. It knows what its gripper did (dropped) and why a skill could not start.
                 if result is not None and result.note and result.note != "effect does not hold":
                     notes.append(f"skill: {result.note}")
-            park = action in PLACES or (action in PICKS and self.robot.holding is None)
+            park = action in PLACES or (action in PICKS and self.body.holding is None)
             before = self.scene
             scene = self.look(park=park)
             seen, why = self.effect_seen(action, args, scene, before) if result is not None else (False, "not attempted")
@@ -352,20 +375,20 @@ class _Executor:
     def recover(self) -> tuple[pd.DataFrame, list[str]]:
         """Let things come to rest, put down what is held, park and look; the scene to replan from."""
         notes: list[str] = []
-        self.world.settle(max_time=self.params.settle_time)
-        held = self.robot.holding
+        self.body.wait(self.params.settle_time)
+        held = self.body.holding
         if held is not None:
             self.look(park=False)
-            spot = self.spot_for("place-on-desk", [held, self.robot.desk])
+            spot = self.spot_for("place-on-desk", [held, self.body.desk])
             if spot is not None:
-                self.robot.place_at(held, spot[0], spot[1])
+                self.body.place_at(held, spot[0], spot[1], self.clear_top(spot[0], held))
                 notes.append(f"put {held} down on {spot[0]} at {[round(v, 3) for v in spot[1]]}")
-            self.world.settle(max_time=self.params.settle_time)
+            self.body.wait(self.params.settle_time)
         scene = self.look(park=True)
-        floor = on_floor(scene, self.world.desk_top, self.params.floor_margin)
+        floor = on_floor(scene, self.body.desk_top, self.params.floor_margin)
         if floor:
             notes.append(f"out of reach on the floor, left out of the new plan: {', '.join(sorted(floor))}")
-        tipped = not_upright(scene, self.world.desk_top, self.params.contact_tolerance, self.params.floor_margin)
+        tipped = not_upright(scene, self.body.desk_top, self.params.contact_tolerance, self.params.floor_margin)
         if tipped:
             notes.append(f"lying lower than upright (tipped over; no skill sets it up again), left out of the new plan: "
                          f"{', '.join(sorted(tipped))}")
@@ -398,7 +421,7 @@ class _Executor:
                 break
             scene, notes = self.recover()
             try:
-                new_plan = self.replan(scene, self.robot.desk, self.robot.holding)
+                new_plan = self.replan(scene, self.body.desk, self.body.holding)
             except Exception as e:  # the caller judges the outcome; a replanner's fault ends execution
                 failure = f"{failure}; replan failed: {type(e).__name__}: {e}"
                 self.mark(f"FAILED: replan failed: {type(e).__name__}: {e}")
@@ -412,17 +435,16 @@ class _Executor:
                 break
             plan = new_plan
             self.advance(0, total=len(self.rows) + len(new_plan))
-        self.robot.park()
-        self.world.settle(max_time=self.params.settle_time)  # the final scene is a scene at rest
+        self.body.park()
+        self.body.wait(self.params.settle_time)  # the final scene is a scene at rest
         final = self.look(park=False)
-        truth = true_scene(self.world)
         log = pd.DataFrame(self.rows, columns=LOG_COLUMNS)
-        return ExecutionResult(log, final, truth, replans, completed, failure, tuple(sorted(self.left_out)))
+        return ExecutionResult(log, final, replans, completed, failure, tuple(sorted(self.left_out)))
 
 
-def execute_plan(world: World, robot: Robot, plan: pd.DataFrame, replan: Replan, params: ExecParams | None = None,
+def execute_plan(body: Body, plan: pd.DataFrame, replan: Replan, params: ExecParams | None = None,
                  sigma: float = 0.0033, seed: int = 0, fps: float = 30.0) -> ExecutionResult:
-    """Execute ``plan`` (a ``schemas.planning.Plan`` table) with ``robot`` in ``world``.
+    """Execute ``plan`` (a ``schemas.planning.Plan`` table) with the learning robot's ``body``.
 
     ``replan(scene, robot_desk, holding)`` returns a new ``Plan`` table from a perceived
     ``Scene`` (objects out of reach left out), the robot's desk and what it holds (normally
@@ -431,4 +453,4 @@ def execute_plan(world: World, robot: Robot, plan: pd.DataFrame, replan: Replan,
     uses a seed derived from ``seed``. Never raises for a failed execution: the result's log,
     ``completed`` and ``failure`` say what happened, and the caller judges the outcome.
     """
-    return _Executor(world, robot, replan, params or ExecParams(), sigma, seed, fps).run(plan)
+    return _Executor(body, replan, params or ExecParams(), sigma, seed, fps).run(plan)

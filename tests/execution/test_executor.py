@@ -17,7 +17,7 @@ from PIL import Image
 import schemas
 from knoxel.execution import ExecParams, execute_plan, free_spot, not_upright, on_floor, parse_place, scene_png
 from knoxel.planning.problem import place_constant
-from knoxel.sim import World, build_reproduction
+from knoxel.sim import Body, World, build_reproduction, true_scene
 from tests.execution.plans import EXP1_CONCEPTS, EXP1_PLAN, EXP2_CONCEPTS, RealReplanner, exp2_plan, plan_table
 
 
@@ -54,7 +54,7 @@ def test_free_spot_and_floor_rules(exp1):
         scene = pd.DataFrame(rows)
         assert on_floor(scene, world.desk_top, 0.05) == ["c"]
         assert not_upright(scene, world.desk_top, 0.012, 0.05) == ["d"]
-        xy = free_spot(scene, world, "desk2", "c", (2.5, 1.0), clearance=0.04, margin=0.08)
+        xy = free_spot(scene, world.desks, "desk2", "c", (2.5, 1.0), clearance=0.04, margin=0.08)
         assert xy is not None
         for r in rows:
             if r["object_id"] != "c":
@@ -67,7 +67,7 @@ def test_experiment1_hand_plan_is_executed_and_seen(exp1):
     with build_reproduction(exp1) as world:
         robot = world.robot
         before = scene_png(world, ["desk1", "desk2"])
-        result = execute_plan(world, robot, plan_table(EXP1_PLAN), _no_replan, ExecParams(),
+        result = execute_plan(Body(world, robot), plan_table(EXP1_PLAN), _no_replan, ExecParams(),
                               exp1.vision.sigma, exp1.seed, exp1.vision.fps)
         log = result.log
         _check_log(log, world)
@@ -79,8 +79,9 @@ def test_experiment1_hand_plan_is_executed_and_seen(exp1):
         assert world.is_on("yellow_prism_r", "green_prism_r") and world.is_on("red_prism_r", "yellow_prism_r")
         assert not any(world.is_on("blue_prism_r", o) for o in world.objects if o != "blue_prism_r")
         schemas.Scene.validate(result.final_scene)
-        schemas.Scene.validate(result.final_truth)
-        truth = result.final_truth.set_index("object_id")
+        final_truth = true_scene(world)
+        schemas.Scene.validate(final_truth)
+        truth = final_truth.set_index("object_id")
         assert truth.loc["green_prism_r", "desk"] == "desk2"  # fetched from desk1
         seen = result.final_scene.set_index("object_id")
         assert np.allclose(seen[["x", "y", "z"]].to_numpy(float), truth.loc[seen.index, ["x", "y", "z"]].to_numpy(float),
@@ -110,7 +111,7 @@ def test_object_on_the_floor_is_left_out_of_the_replan(exp1):
         replan = RealReplanner(exp1, EXP1_CONCEPTS)
         # a wrong first plan: the robot holds nothing, so the effect cannot show
         bad = plan_table([("place-on", ["yellow_prism_r", "red_prism_r", "desk2"])])
-        result = execute_plan(world, robot, bad, replan, ExecParams(), exp1.vision.sigma, exp1.seed)
+        result = execute_plan(Body(world, robot), bad, replan, ExecParams(), exp1.vision.sigma, exp1.seed)
         log = result.log
         _check_log(log, world)
         assert not log.observed.iloc[0] and "not holding" in log.note.iloc[0]
@@ -130,7 +131,7 @@ def test_failures_end_without_raising(exp1):
     with build_reproduction(exp1) as world:
         bad = plan_table([("place-on", ["yellow_prism_r", "red_prism_r", "desk2"])])
         # no replans allowed
-        r0 = execute_plan(world, world.robot, bad, _no_replan, ExecParams(max_replans=0), exp1.vision.sigma, 1)
+        r0 = execute_plan(Body(world, world.robot), bad, _no_replan, ExecParams(max_replans=0), exp1.vision.sigma, 1)
         assert not r0.completed and "replans exhausted" in r0.failure and r0.replans == 0
         assert len(r0.log) == 1 and not r0.log.observed.iloc[0] and "FAILED" in r0.log.note.iloc[0]
 
@@ -138,7 +139,7 @@ def test_failures_end_without_raising(exp1):
         def broken(scene, desk, holding):
             raise RuntimeError("no plan today")
 
-        r1 = execute_plan(world, world.robot, bad, broken, ExecParams(), exp1.vision.sigma, 2)
+        r1 = execute_plan(Body(world, world.robot), bad, broken, ExecParams(), exp1.vision.sigma, 2)
         assert not r1.completed and "replan failed" in r1.failure and "no plan today" in r1.log.note.iloc[-1]
         schemas.ExecutionLog.validate(r1.log)
         schemas.Scene.validate(r1.final_scene)
@@ -153,7 +154,7 @@ def test_experiment2_injected_fault_is_seen_and_replanned(exp2):
     assert steps[fault] == ("place-in", ["cube_yellow_r", "bright_pallet_a", "desk1"])
     with build_reproduction(exp2) as world:
         replan = RealReplanner(exp2, EXP2_CONCEPTS)
-        result = execute_plan(world, world.robot, plan_table(steps), replan, ExecParams(fault_step=fault),
+        result = execute_plan(Body(world, world.robot), plan_table(steps), replan, ExecParams(fault_step=fault),
                               exp2.vision.sigma, exp2.seed, exp2.vision.fps)
         log = result.log
         _check_log(log, world)

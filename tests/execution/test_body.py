@@ -1,0 +1,75 @@
+"""The learning robot acts on its own perception (issue 11, point 5), in the real simulator.
+
+The executor's only handle on the world is a ``knoxel.sim.Body``: no attribute of it is the
+physics world, the robot or a true pose, and its skills go where the caller says the camera saw
+things. The exact poses used here judge the outcome only.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+
+import knoxel.execution.executor as executor_module
+from knoxel.execution import targets
+from knoxel.sim import Body, Robot, World, build_reproduction, perceive_scene
+from knoxel.sim.world import SimObject
+
+
+def test_the_body_holds_no_handle_to_the_world_or_true_poses(exp1):
+    with build_reproduction(exp1) as world:
+        body = Body(world, world.robot)
+        for name in dir(body):
+            if name.startswith("_"):
+                continue
+            value = getattr(body, name)
+            assert not isinstance(value, (World, Robot, SimObject)), name
+        assert not any(hasattr(body, n) for n in ("world", "robot", "pose", "poses", "objects"))
+    # the executor's source names neither the world's true-pose API nor the robot class
+    src = inspect.getsource(executor_module)
+    for word in ("World", "Robot", ".pose(", "true_scene", "is_on(", "is_in("):
+        assert word not in src, word
+
+
+def test_skills_go_where_the_camera_says_not_where_things_are(exp1):
+    """A perceived target 15 mm off the truth: the object lands 15 mm off (by the exact poses)."""
+    with build_reproduction(exp1) as world:
+        body = Body(world, world.robot)
+        body.drive_to("desk2")
+        scene = perceive_scene(world, 0.0, seed=1, n_frames=2)
+        src, tgt = "yellow_prism_r", "red_prism_r"
+        top = targets.clear_top(scene, "desk2", body.desk_top, exclude=(src,))
+        act = body.pick(src, targets.centre(scene, src), top, then=targets.centre(scene, tgt)[:2])
+        assert act.started and body.holding == src
+        shift = np.array([0.015, 0.0])
+        aim = targets.centre(scene, tgt)[:2] + shift
+        act = body.place_on(src, tgt, aim, targets.top(scene, tgt), top)
+        assert act.started and not act.dropped and body.holding is None
+        landed = world.pose(src).xy - world.pose(tgt).xy
+        assert np.linalg.norm(landed - shift) < 0.004, landed
+        assert not hasattr(act, "ok")  # the robot is not told whether its effect holds
+
+
+def test_a_pallet_slot_is_chosen_from_the_perceived_contents(exp2):
+    """The learning robot fills a pallet by what it sees in it: its capacity, then full."""
+    with build_reproduction(exp2) as world:
+        body = Body(world, world.robot)
+        pallet = "dark_pallet_b"
+        cylinders = [o for o, so in world.objects.items() if so.spec.shape == "cylinder"]
+        placed = 0
+        for k, obj in enumerate(cylinders):
+            scene = perceive_scene(world, 0.0033, seed=10 + k, n_frames=5)
+            slot = targets.pallet_slot(scene, pallet, body.pallet_wall)
+            if slot is None:
+                break
+            desk = str(scene.set_index("object_id").loc[obj, "desk"])
+            top = targets.clear_top(scene, desk, body.desk_top, exclude=(obj,))
+            assert body.pick(obj, targets.centre(scene, obj), top, then=slot[0]).started
+            pdesk = str(scene.set_index("object_id").loc[pallet, "desk"])
+            assert body.place_in(obj, pallet, slot[0], slot[1],
+                                 targets.clear_top(scene, pdesk, body.desk_top, exclude=(obj,))).started
+            placed += 1
+        capacity = world.objects[pallet].spec.capacity
+        assert placed == capacity and len(cylinders) > capacity
+        assert len(world.contents(pallet)) == capacity and all(world.is_in(o, pallet) for o in world.contents(pallet))
