@@ -1,0 +1,218 @@
+"""The Panda arm of the mobile manipulator: joints, IK, Cartesian hand lines, the grasp.
+
+The joints are driven kinematically along minimum-jerk trajectories (``_apply`` sets their
+states and the position motors hold them); Cartesian hand paths are solved with pybullet's
+IK at ``SimParams.ik_hz`` and interpolated between. A grasp is a fixed constraint between the
+hand and the object, which then moves only through the physics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import pybullet as p
+
+from knoxel.sim.base import MIN_JERK_PEAK, BasePose, _min_jerk, _wrap
+
+ARM = [0, 1, 2, 3, 4, 5, 6]
+FINGERS = [9, 10]
+IK_JOINTS = ARM + FINGERS
+TCP = 11  # panda_grasptarget: between the finger pads
+HOME = [0.0, -0.5, 0.0, -2.6, 0.0, 2.1, math.pi / 4]
+# Posture for driving and after a put-down: the hand folded back high over the base, every link
+# from the elbow on within 0.23 m ahead of the base centre and above 1.13 m, so clear of every
+# desk (the base stands 0.25 m off) and of a five-level tower. At HOME the hand reaches 0.13 m
+# over a desk edge at 0.97 m: it knocked towers down while the base turned, and when the hand
+# collided again with the object it had just set down.
+TUCK = [0.0, -1.2, 0.0, -2.6, 0.0, 1.6, math.pi / 4]
+REST = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, math.pi / 4, 0.02, 0.02]
+FINGER_OPEN = 0.04  # the Panda's widest finger opening, each finger from the centre (m)
+
+
+
+
+
+@dataclass
+class _Settle:
+    """Watches an object after release: when it became still (and stayed still)."""
+
+    obj: str
+    since: float | None = None
+
+
+@dataclass
+class _Held:
+    obj: str
+    constraint: int
+    width: float
+
+
+class Arm:
+    """Arm motion of a ``Robot`` (a mixin: the robot holds the state it uses)."""
+
+    def _stow(self) -> None:
+        """Fold the arm into the driving posture (``TUCK``)."""
+        self._joint_move(TUCK)
+
+    def tcp(self) -> np.ndarray:
+        return np.array(p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=self.cid)[4])
+
+    def _tcp_orn(self):
+        return p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=self.cid)[5]
+
+    def _apply(self, base: BasePose, q, finger: float, zero_velocity: bool = False) -> None:
+        cid, pr = self.cid, self.params
+        dt = self.world.dt
+        orn = p.getQuaternionFromEuler([0, 0, base.yaw])
+        prev = getattr(self, "_last_base", None)
+        p.resetBasePositionAndOrientation(self.arm, [base.x, base.y, pr.arm_mount_height], orn, physicsClientId=cid)
+        p.resetBasePositionAndOrientation(self.base_body, [base.x, base.y, pr.arm_mount_height / 2], orn,
+                                          physicsClientId=cid)
+        if prev is not None and not zero_velocity:
+            v = [(base.x - prev.x) / dt, (base.y - prev.y) / dt, 0]
+            w = [0, 0, _wrap(base.yaw - prev.yaw) / dt]
+            p.resetBaseVelocity(self.arm, v, w, physicsClientId=cid)
+        self._last_base = BasePose(base.x, base.y, base.yaw)
+        last_q = getattr(self, "_last_q", None)
+        targets = [float(v) for v in q] + [finger, finger]
+        if zero_velocity or last_q is None:
+            vels = [0.0] * len(targets)
+        else:
+            vels = [(a - b) / dt for a, b in zip(targets, last_q)]
+        p.resetJointStatesMultiDof(self.arm, IK_JOINTS, [[v] for v in targets], [[v] for v in vels],
+                                   physicsClientId=cid)
+        p.setJointMotorControlArray(self.arm, IK_JOINTS, p.POSITION_CONTROL, targetPositions=targets,
+                                    forces=[500.0] * 7 + [100.0, 100.0], physicsClientId=cid)
+        self._last_q = targets
+        self.base, self.q, self.finger = base, np.array(q, dtype=float), finger
+
+    def _step(self, base: BasePose, q, finger: float) -> None:
+        moved = (base.x, base.y, base.yaw) != (self.base.x, self.base.y, self.base.yaw) \
+            or finger != self.finger or not np.array_equal(np.asarray(q, dtype=float), self.q)
+        if moved or not self._still:
+            # a still robot was set once with zero velocity; its position motors hold it
+            self._apply(base, q, finger, zero_velocity=not moved)
+        self._still = not moved
+        self.world.step()
+        for w in self._watch:
+            if self.world.is_still(w.obj):
+                if w.since is None:
+                    w.since = self.world.time
+            else:
+                w.since = None
+
+    def _hold_still(self, seconds: float) -> None:
+        for _ in range(int(round(seconds * self.params.physics_hz))):
+            self._step(self.base, self.q, self.finger)
+
+    def _ik(self, pos, orn, base: BasePose, q_seed, tol: float = 3e-4) -> np.ndarray:
+        """Joint angles putting the TCP at ``pos`` (world) with orientation ``orn``; error-corrected."""
+        cid = self.cid
+        save_base = self.base
+        orn_b = p.getQuaternionFromEuler([0, 0, base.yaw])
+        p.resetBasePositionAndOrientation(self.arm, [base.x, base.y, self.params.arm_mount_height], orn_b,
+                                          physicsClientId=cid)
+        self._set_arm(q_seed)
+        target = np.asarray(pos, dtype=float)
+        aim = target.copy()
+        q = np.asarray(q_seed, dtype=float)
+        for _ in range(4):
+            sol = p.calculateInverseKinematics(self.arm, TCP, aim.tolist(), orn, self._lower, self._upper,
+                                               self._ranges, REST, maxNumIterations=30, residualThreshold=1e-6,
+                                               physicsClientId=cid)
+            q = np.array(sol[:7])
+            self._set_arm(q)
+            err = target - np.array(p.getLinkState(self.arm, TCP, computeForwardKinematics=True,
+                                                   physicsClientId=cid)[4])
+            if np.linalg.norm(err) < tol:
+                break
+            aim = aim + err
+        # restore the commanded state (the caller applies q on the next step)
+        orn_s = p.getQuaternionFromEuler([0, 0, save_base.yaw])
+        p.resetBasePositionAndOrientation(self.arm, [save_base.x, save_base.y, self.params.arm_mount_height], orn_s,
+                                          physicsClientId=cid)
+        self._set_arm(self.q)
+        return q
+
+    def _set_arm(self, q) -> None:
+        p.resetJointStatesMultiDof(self.arm, ARM, [[float(v)] for v in q], physicsClientId=self.cid)
+
+    def _hand_line(self, goal, speed: float, finger: float | None = None,
+                   on_progress: Callable[[float], bool] | None = None) -> bool:
+        """Move the TCP along a straight line to ``goal`` with a min-jerk speed profile.
+
+        ``on_progress(s)`` is called every step with the path fraction; returning True stops it.
+        Returns False if stopped early.
+        """
+        pr = self.params
+        start = self.tcp()
+        goal = np.asarray(goal, dtype=float)
+        orn = self._down_orn()
+        dist = float(np.linalg.norm(goal - start))
+        f0 = self.finger
+        f1 = f0 if finger is None else finger
+        duration = max(MIN_JERK_PEAK * dist / speed, pr.min_motion_time if dist > 1e-4 else 0.0,
+                       pr.grip_time if f1 != f0 else 0.0)
+        n = int(math.ceil(duration * pr.physics_hz))
+        if n == 0:
+            return True
+        per_tick = max(1, int(round(pr.physics_hz / pr.ik_hz)))
+        q_prev = self.q.copy()
+        q_next, k_next = q_prev, 0
+        for k in range(1, n + 1):
+            if k > k_next:
+                k_prev, q_prev = k_next, q_next
+                k_next = min(n, k_prev + per_tick)
+                s = _min_jerk(k_next / n)
+                q_next = q_prev if dist < 1e-6 else self._ik(start + (goal - start) * s, orn, self.base, q_prev,
+                                                              tol=2e-4 if k_next == n else 1.5e-3)
+            a = (k - k_prev) / (k_next - k_prev)
+            q = q_prev + (q_next - q_prev) * a
+            self._step(self.base, q, f0 + (f1 - f0) * _min_jerk(k / n))
+            if on_progress is not None and on_progress(_min_jerk(k / n)):
+                return False
+        return True
+
+    def _joint_move(self, q_goal, finger: float | None = None) -> None:
+        q0 = self.q.copy()
+        q_goal = np.asarray(q_goal, dtype=float)
+        f0 = self.finger
+        f1 = f0 if finger is None else finger
+        pr = self.params
+        duration = max(MIN_JERK_PEAK * float(np.max(np.abs(q_goal - q0))) / pr.joint_speed, pr.min_joint_time)
+        n = int(math.ceil(duration * self.params.physics_hz))
+        for k in range(1, n + 1):
+            s = _min_jerk(k / n)
+            self._step(self.base, q0 + (q_goal - q0) * s, f0 + (f1 - f0) * s)
+
+    def _down_orn(self):
+        return p.getQuaternionFromEuler([math.pi, 0, self._hand_yaw])
+
+    def _robot_collides_with(self, obj: str, enable: bool) -> None:
+        body = self.world.objects[obj].body
+        for link in range(-1, self.n_links):
+            p.setCollisionFilterPair(self.arm, body, link, -1, int(enable), physicsClientId=self.cid)
+        p.setCollisionFilterPair(self.base_body, body, -1, -1, int(enable), physicsClientId=self.cid)
+
+    def _attach(self, obj: str, width: float) -> None:
+        cid = self.cid
+        body = self.world.objects[obj].body
+        ls = p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=cid)
+        ppos, porn = ls[0], ls[1]
+        cpos, corn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+        inv_pos, inv_orn = p.invertTransform(ppos, porn)
+        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, cpos, corn)
+        c = p.createConstraint(self.arm, TCP, body, -1, p.JOINT_FIXED, [0, 0, 0], rel_pos, [0, 0, 0],
+                               parentFrameOrientation=rel_orn, childFrameOrientation=[0, 0, 0, 1],
+                               physicsClientId=cid)
+        p.changeConstraint(c, maxForce=self.params.grasp_force, physicsClientId=cid)
+        self.held = _Held(obj=obj, constraint=c, width=width)
+
+    def _release(self) -> float:
+        p.removeConstraint(self.held.constraint, physicsClientId=self.cid)
+        self.held = None
+        self._grasp_offset = None
+        return self.world.time

@@ -1,0 +1,153 @@
+"""The mobile base: where to stand at a desk, and paths around the desks.
+
+Working poses lie along the four sides of a desk, ``SimParams.stand_off`` from its edge and
+facing it; the robot picks one that reaches every point it needs (both ends of a carry when
+one does), with the shortest base path. Paths go around the desks' grown footprints over
+their corners (Dijkstra); the base follows them with a minimum-jerk profile.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+@dataclass
+class BasePose:
+    x: float
+    y: float
+    yaw: float
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+
+MIN_JERK_PEAK = 1.875  # peak speed of a minimum-jerk profile over its mean speed
+
+
+def _min_jerk(tau: float) -> float:
+    tau = min(1.0, max(0.0, tau))
+    return tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class BaseMotion:
+    """Base motion and stand choice of a ``Robot`` (a mixin: the robot holds the state it uses)."""
+
+    def park_pose(self, desk_id: str) -> BasePose:
+        """Where the robot waits at a desk: beyond its far (+y) edge, away from the camera."""
+        d = self.world.desks[desk_id]
+        return BasePose(d.xy[0], d.xy[1] + d.size[1] / 2 + self.params.park_off, -math.pi / 2)
+
+    def stand_poses(self, desk_id: str, xy) -> list[BasePose]:
+        """Working poses along the four sides of the desk, facing it, nearest to ``xy`` first."""
+        d = self.world.desks[desk_id]
+        cx, cy = d.xy
+        hx, hy = d.size[0] / 2, d.size[1] / 2
+        so = self.params.stand_off
+        poses = []
+        step = self.params.stand_spacing
+        for u in np.linspace(-hx, hx, max(2, int(2 * hx / step) + 1)):
+            poses += [BasePose(cx + u, cy - hy - so, math.pi / 2), BasePose(cx + u, cy + hy + so, -math.pi / 2)]
+        for v in np.linspace(-hy, hy, max(2, int(2 * hy / step) + 1)):
+            poses += [BasePose(cx - hx - so, cy + v, 0.0), BasePose(cx + hx + so, cy + v, math.pi)]
+        return sorted(poses, key=lambda b: math.dist((b.x, b.y), xy))
+
+    def choose_stand(self, desk_id: str, xys: Sequence) -> BasePose:
+        """The working pose at ``desk_id`` that reaches every point of ``xys`` (else the first)
+        with the shortest base path from where the robot is."""
+        for need in (xys, xys[:1]):
+            ok = [b for b in self.stand_poses(desk_id, need[0]) if all(self.reaches(xy, b) for xy in need)]
+            if ok:
+                def cost(b: BasePose) -> float:
+                    path = self._plan_path(self.base.xy, b.xy)
+                    length = sum(float(np.linalg.norm(q - p_)) for p_, q in zip(path, path[1:]))
+                    return length + self.params.turn_cost * abs(_wrap(b.yaw - self.base.yaw))
+                return min(ok, key=cost)
+        return self.stand_poses(desk_id, xys[0])[0]
+
+    def reaches(self, xy, base: BasePose | None = None) -> bool:
+        b = base or self.base
+        d = np.asarray(xy[:2]) - b.xy
+        r = float(np.linalg.norm(d))
+        ang = abs(_wrap(math.atan2(d[1], d[0]) - b.yaw))
+        pr = self.params
+        return pr.reach_min <= r <= pr.reach_max and ang < math.radians(pr.reach_angle)
+
+    def _plan_path(self, a, b) -> list[np.ndarray]:
+        """A base path from a to b around the desks (shortest over desk-ring corners)."""
+        w, pr = self.world, self.params
+        grow = pr.base_size / 2 + pr.path_margin
+        if w.path_clear(a, b, grow):
+            return [np.asarray(a), np.asarray(b)]
+        nodes = [np.asarray(a, float), np.asarray(b, float)]
+        for did in w.desks:
+            lo, hi = w.desk_rect(did, pr.stand_off + pr.path_margin / 2)
+            nodes += [np.array(c) for c in ((lo[0], lo[1]), (lo[0], hi[1]), (hi[0], lo[1]), (hi[0], hi[1]))]
+        dist = {0: 0.0}
+        prev: dict[int, int] = {}
+        heap = [(0.0, 0)]
+        while heap:
+            dd, i = heapq.heappop(heap)
+            if i == 1:
+                break
+            if dd > dist.get(i, math.inf):
+                continue
+            for j in range(len(nodes)):
+                if j != i and w.path_clear(nodes[i], nodes[j], grow):
+                    nd = dd + float(np.linalg.norm(nodes[i] - nodes[j]))
+                    if nd < dist.get(j, math.inf):
+                        dist[j], prev[j] = nd, i
+                        heapq.heappush(heap, (nd, j))
+        if 1 not in prev:
+            return [nodes[0], nodes[1]]
+        path, i = [nodes[1]], 1
+        while i != 0:
+            i = prev[i]
+            path.append(nodes[i])
+        return path[::-1]
+
+    def _drive(self, goal: BasePose) -> None:
+        pr = self.params
+        start = self.base
+        path = self._plan_path(start.xy, goal.xy)
+        seg = [float(np.linalg.norm(b - a)) for a, b in zip(path, path[1:])]
+        length = sum(seg)
+        dyaw = _wrap(goal.yaw - start.yaw)
+        speed = pr.carry_speed if self.held else pr.drive_speed
+        reach = float(np.linalg.norm((self.tcp() - np.array([start.x, start.y, 0]))[:2]))
+        # the hand, not only the base centre, keeps to the speed limit while the base turns
+        duration = max(MIN_JERK_PEAK * length / speed, MIN_JERK_PEAK * abs(dyaw) * max(reach, pr.reach_min) / speed,
+                       MIN_JERK_PEAK * (length + abs(dyaw) * reach) / (speed * 1.5), pr.min_joint_time)
+        n = int(math.ceil(duration * pr.physics_hz))
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        for k in range(1, n + 1):
+            s = _min_jerk(k / n)
+            d = s * length
+            i = min(int(np.searchsorted(cum, d, side="right")) - 1, len(seg) - 1)
+            frac = 0.0 if seg[i] < 1e-9 else (d - cum[i]) / seg[i]
+            xy = path[i] + (path[i + 1] - path[i]) * frac
+            self._step(BasePose(float(xy[0]), float(xy[1]), start.yaw + dyaw * s), self.q, self.finger)
+        self.base = goal
+
+    def _go_stand(self, xy, then=None) -> None:
+        """Reposition (around the current desk, or to another desk) to reach world ``xy``
+        (and ``then`` too, where one pose reaches both)."""
+        desk = self.world.desk_at(xy) or self.world.nearest_desk(xy)
+        need = [np.asarray(xy[:2])]
+        if then is not None and (self.world.desk_at(then) or self.world.nearest_desk(then)) == desk:
+            need.append(np.asarray(then[:2]))
+        if desk == self.desk and all(self.reaches(q) for q in need):
+            return
+        best = self.choose_stand(desk, need)
+        if not self.held:
+            self._stow()
+        self._drive(best)
+        self.desk = desk
