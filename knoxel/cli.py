@@ -82,6 +82,23 @@ def _stage_table(trace, title: str, outputs: bool = True) -> Table:
     return t
 
 
+def _check_goal(spec, trace) -> None:
+    """Raise ``GoalNotReached`` when the run judged its outcome and the goal was not perceived to hold.
+
+    Only the command fails: sweeps call the flow and judge the same outcome artifact themselves."""
+    from knoxel.errors import GoalNotReached
+
+    ref = trace.refs.get("outcome")
+    if ref is None:
+        return
+    rec = spec.store.load(ref)
+    if not rec.get("goal_satisfied"):
+        truth = "holds" if rec.get("goal_satisfied_truth") else "does not hold either"
+        raise GoalNotReached(f"goal not reached: the learning robot does not see it holding at the end, after "
+                             f"{rec.get('replans', 0)} replans (by the simulator's truth it {truth}); "
+                             f"artifacts kept in {spec.data_dir}")
+
+
 @app.command()
 def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: Path = DATA,
         set_: Optional[list[str]] = SET,
@@ -101,6 +118,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
         if trace.stopped_at:
             skipped = [r.stage for r in trace.results if r.message == "not implemented yet"]
             out.print(f"stopped after {trace.stopped_at}: not implemented yet: {', '.join(skipped)}")
+        _check_goal(spec, trace)
     except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
         _fail(e, debug)
 

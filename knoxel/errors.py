@@ -40,3 +40,9 @@ class StageError(KnoxelError):
     def __init__(self, stage: str, message: str):
         super().__init__(f"stage {stage}: {message}")
         self.stage, self.message = stage, message
+
+
+class GoalNotReached(KnoxelError):
+    """A run whose learned goal does not hold, as the learning robot perceives the end, after all replans."""
+
+    exit_code = 1

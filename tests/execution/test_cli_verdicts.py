@@ -1,0 +1,47 @@
+"""`knoxel run` says when a step or the goal failed: exit 1, one line, artifacts kept (points 3, 6).
+
+Both faults are real, through the physics: the demonstrator's first step dropped in every
+attempt (``sim.demo_fault_attempts``), and the learning robot's first put-down dropped with no
+replans left (``execution.fault_step``, ``execution.max_replans=0``).
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from knoxel.store import Store
+from tests.conftest import SCENARIOS, knoxel_cli
+
+pytestmark = pytest.mark.slow
+
+
+def _one_line(stderr: str) -> str:
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    return lines[0]
+
+
+def test_a_demonstration_that_never_succeeds_stops_the_run(tmp_path, prefect_server):
+    data = tmp_path / "data"
+    r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data, "--set", "sim.demo_fault_attempts=2",
+                   "--set", "sim.demo_attempts=2")
+    assert r.returncode == 1
+    line = _one_line(r.stderr)
+    assert "stage simulate: demonstration 0 step 0:" in line and "dropped" in line and "2 attempts" in line
+    record = json.loads(sorted((data / "runs").glob("*.json"))[-1].read_text())  # the run record stays readable
+    assert [s["state"] for s in record["stages"]][:1] == ["Failed"]
+
+
+def test_a_goal_not_reached_exits_1_and_keeps_every_artifact(tmp_path, prefect_server):
+    data = tmp_path / "data"
+    r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data, "--set", "execution.fault_step=0",
+                   "--set", "execution.max_replans=0")
+    assert r.returncode == 1, r.stderr + r.stdout[-2000:]
+    assert "goal not reached" in _one_line(r.stderr)
+    store = Store(data)
+    outcome = store.load(store.current("outcome"))
+    assert outcome["goal_satisfied"] is False
+    log = store.load(store.current("execution_log"))
+    assert not log["observed"].all() and "fault injected" in " ".join(log["note"])
