@@ -12,6 +12,9 @@
   (``bench_simulation.py``).
 * The projection search, pruned against exhaustive (``bench_projection_search.py``, small sizes).
 * The planners against each other on the paper's scenes (``bench_planners.py``).
+* Manipulation over many seeds (``bench_manipulation.py``): towers, pallets, the paper's
+  scenarios, steps achieved by the simulator's truth and ``demo_steps``' agreement with it,
+  printed as a second table (``--manipulation-seeds``, default 50; ``--manipulation-jobs``).
 
 Every number is one run (no repetitions): the point is the orders of magnitude.
 """
@@ -31,7 +34,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks import bench_planners, bench_projection_search, bench_simulation  # noqa: E402
+from benchmarks import bench_manipulation, bench_planners, bench_projection_search, bench_simulation  # noqa: E402
 from benchmarks._table import print_table  # noqa: E402
 
 SCENARIOS = ("experiment1", "experiment2")
@@ -167,6 +170,8 @@ def main(argv=None) -> None:
     ap.add_argument("--search-sizes", type=int, nargs="+", default=[100, 1000])
     ap.add_argument("--search-budget", type=float, default=20.0)
     ap.add_argument("--skip-runs", action="store_true", help="leave out the `knoxel run` timings")
+    ap.add_argument("--manipulation-seeds", type=int, default=50, help="seeds per manipulation case (0: leave out)")
+    ap.add_argument("--manipulation-jobs", type=int, default=1, help="worker processes for the manipulation cases")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[list[str]] = []
@@ -182,6 +187,11 @@ def main(argv=None) -> None:
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)
+    if args.manipulation_seeds > 0:
+        print("  manipulation ...", file=sys.stderr, flush=True)
+        results = bench_manipulation.run(args.manipulation_seeds, jobs=args.manipulation_jobs)
+        print(f"\nmanipulation, {args.manipulation_seeds} seeds per case:\n")
+        print_table(bench_manipulation.HEADERS, bench_manipulation.rows(results))
 
 
 if __name__ == "__main__":
