@@ -83,7 +83,7 @@ def _face_centroid(pose, obj) -> np.ndarray:
     """Centroid of an object's top face from its recorded bbox centre and yaw: a prism's triangle
     centroid is a sixth of the triangle's height (size_y) off the bbox centre, towards its base edge."""
     xy = np.array([pose.x, pose.y])
-    if obj.shape != "prism":
+    if obj["shape"] != "prism":
         return xy
     off = np.array([0.0, -obj.size_y / 6])
     c, s = math.cos(pose.yaw), math.sin(pose.yaw)
