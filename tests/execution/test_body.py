@@ -10,6 +10,8 @@ from __future__ import annotations
 import inspect
 
 import numpy as np
+import pandas as pd
+import pytest
 
 import knoxel.execution.executor as executor_module
 from knoxel.execution import targets
@@ -73,3 +75,33 @@ def test_a_pallet_slot_is_chosen_from_the_perceived_contents(exp2):
         capacity = world.objects[pallet].spec.capacity
         assert placed == capacity and len(cylinders) > capacity
         assert len(world.contents(pallet)) == capacity and all(world.is_in(o, pallet) for o in world.contents(pallet))
+
+
+@pytest.mark.parametrize("capacity", range(1, 13))
+def test_the_learning_robot_sees_a_pallet_of_any_capacity_fill_and_then_full(capacity):
+    """Perceived scenes (3 mm noise on every centre): each free slot it chooses is a new one, clear of
+    the objects already seen inside, until exactly ``capacity`` are in; then it sees the pallet full."""
+    from knoxel.sim.trials import SIZE_RANGE, pallet_size
+
+    rng = np.random.default_rng(capacity)
+    size = pallet_size(capacity)
+    wall, desk_top, edge = 0.01, 0.75, SIZE_RANGE[1]
+    rows = [dict(object_id="p", desk="d", shape="pallet", size_x=size[0], size_y=size[1], size_z=size[2],
+                 capacity=capacity, x=0.1, y=-0.05, z=desk_top + size[2] / 2)]
+    for k in range(capacity):
+        scene = pd.DataFrame(rows)
+        scene[["x", "y", "z"]] += rng.normal(0, 0.003, (len(rows), 3))
+        slot = targets.pallet_slot(scene, "p", wall)
+        assert slot is not None, f"seen full with {k} of {capacity}"
+        xy, floor = slot
+        assert abs(floor - (desk_top + wall)) < 0.02
+        # inside the walls with room for the object, and clear of every object already in
+        assert abs(xy[0] - 0.1) + edge / 2 <= size[0] / 2 - wall + 1e-9
+        assert abs(xy[1] + 0.05) + edge / 2 <= size[1] / 2 - wall + 1e-9
+        for r in rows[1:]:
+            assert max(abs(xy[0] - r["x"]), abs(xy[1] - r["y"])) >= edge
+        rows.append(dict(object_id=f"c{k}", desk="d", shape="cube", size_x=edge, size_y=edge, size_z=edge,
+                         capacity=None, x=float(xy[0]), y=float(xy[1]), z=desk_top + wall + edge / 2))
+    scene = pd.DataFrame(rows)
+    scene[["x", "y", "z"]] += rng.normal(0, 0.003, (len(rows), 3))
+    assert targets.pallet_slot(scene, "p", wall) is None
