@@ -2,14 +2,24 @@
 
 Hue is stored in turns (0..1, an angle: 0 and 1 are the same red), saturation and value in
 [0, 1], so the paper's context weights [1, 0.2, 0.2] compare like with like. A colour
-constant is the *nearest* focal prototype (red, green, blue, yellow). An unsaturated colour
-(a white or dark grey pallet) has no meaningful hue: it still gets whatever prototype is
-nearest, and because the computation is deterministic it gets the same one every time.
+constant is the *nearest* focal prototype.
+
+The focal colours are data, not code: ``focal_colours.csv`` beside this module, one row per
+prototype with its HSV centre (hue in degrees there) and the weights of its own context.
+The paper's four hues (red, yellow, green, blue) use its context [1, 0.2, 0.2]: humans name
+colours mostly by hue. The achromatic ones (white, grey, black) have saturation 0, where hue
+is undefined, so their context gives hue no weight: a colour is measured against them by
+saturation and value only. A saturated colour is therefore always nearer a hue prototype
+(its distance to any achromatic one is at least sqrt(0.2) * saturation), an unsaturated one
+(a white or dark grey pallet) is named by its brightness instead of by a hue it barely has;
+the border between the two lies near saturation 0.5 for a bright colour of a focal hue.
 """
 
 from __future__ import annotations
 
 import colorsys
+import csv
+from importlib import resources
 
 import numpy as np
 
@@ -19,10 +29,36 @@ HSV = Domain("hsv", ("hue", "saturation", "value"), periods={"hue": 1.0})
 # Humans name colours mostly by hue (paper, section 5.1).
 HSV_CONTEXT = Context(HSV, (1.0, 0.2, 0.2))
 
-FOCAL_HUES = {"red": 0.0, "yellow": 60 / 360, "green": 120 / 360, "blue": 240 / 360}
-FOCAL_COLOURS = tuple(
-    Prototype(name, HSV_CONTEXT, (hue, 1.0, 1.0)) for name, hue in FOCAL_HUES.items()
-)
+FOCAL_COLOURS_FILE = "focal_colours.csv"
+
+
+def load_focal_colours(text: str | None = None) -> tuple[Prototype, ...]:
+    """The focal colour prototypes of the table (``text``: CSV content; default: the shipped file)."""
+    if text is None:
+        text = resources.files("knoxel").joinpath(FOCAL_COLOURS_FILE).read_text(encoding="utf-8")
+    rows = list(csv.DictReader(text.splitlines()))
+    if not rows:
+        raise ValueError(f"{FOCAL_COLOURS_FILE}: no focal colours")
+    out = []
+    for i, r in enumerate(rows, start=2):
+        try:
+            centre = (float(r["hue_deg"]) / 360.0 % 1.0, float(r["saturation"]), float(r["value"]))
+            weights = (float(r["w_hue"]), float(r["w_saturation"]), float(r["w_value"]))
+        except (KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"{FOCAL_COLOURS_FILE} line {i}: {e}") from None
+        if not r.get("name"):
+            raise ValueError(f"{FOCAL_COLOURS_FILE} line {i}: a focal colour needs a name")
+        out.append(Prototype(r["name"], Context(HSV, weights), centre))
+    names = [p.name for p in out]
+    if len(set(names)) != len(names):
+        raise ValueError(f"{FOCAL_COLOURS_FILE}: duplicate focal colour names {names}")
+    return tuple(out)
+
+
+FOCAL_COLOURS = load_focal_colours()
+# The hue prototypes (those whose context weighs hue), hue in turns.
+FOCAL_HUES = {p.name: p.centre[0] for p in FOCAL_COLOURS if p.context.weights[0] > 0}
+ACHROMATIC = tuple(p.name for p in FOCAL_COLOURS if p.context.weights[0] == 0)
 
 
 def rgb_to_hsv(rgb: np.ndarray) -> np.ndarray:

@@ -83,6 +83,25 @@ def drop_redundant(members: Mapping[int, frozenset[int]], strength: Mapping[int,
         remaining.remove(min(redundant, key=lambda c: strength[c]))
 
 
+def keep_across_levels(members: Mapping[int, frozenset[int]], strength: Mapping[int, tuple],
+                       level: Mapping[int, int], events: Mapping[int, frozenset]) -> set[int]:
+    """The clusters kept over all levels (module docstring, "Levels").
+
+    Level by level from concrete to general: the candidates of a level are its prototype
+    members none of whose key events (``events``: cluster id -> (demo, keyframe) pairs) a
+    kept cluster of a more concrete level explains; ``drop_redundant`` chooses among them;
+    the key events of those kept are explained from then on."""
+    kept: set[int] = set()
+    explained: set = set()
+    for lv in sorted(set(level.values())):
+        fresh = {c: members[c] for c in members if level[c] == lv and not (events[c] & explained)}
+        chosen = drop_redundant(fresh, strength)
+        kept |= chosen
+        for c in chosen:
+            explained |= events[c]
+    return kept
+
+
 def cluster_tables(knoxels: pd.DataFrame, search) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(Clusters, Memberships, Projections with ``chosen`` set) from a ``SearchResult``.
 
@@ -94,7 +113,7 @@ def cluster_tables(knoxels: pd.DataFrame, search) -> tuple[pd.DataFrame, pd.Data
     ids = knoxels["knoxel_id"].to_numpy(dtype=np.int64)
     rel = knoxels[RELATION_DIMENSIONS].to_numpy(dtype=float)
     rows, member_rows = [], []
-    members, strength = {}, {}
+    members, strength, level, events = {}, {}, {}, {}
     for cid, fc in enumerate(search.clusters):
         proj = search.by_id[fc.projection_id]
         sub = kx.loc[list(fc.knoxel_ids)]
@@ -113,7 +132,9 @@ def cluster_tables(knoxels: pd.DataFrame, search) -> tuple[pd.DataFrame, pd.Data
         if relation is not None:
             members[cid] = frozenset(fc.knoxel_ids)
             strength[cid] = (int(sub["demo"].nunique()), fc.n_events, len(sub), -fc.projection_id, -cid)
-    kept = drop_redundant(members, strength)
+            level[cid] = proj.level
+            events[cid] = frozenset(map(tuple, sub[["demo", "keyframe"]].to_numpy().tolist()))
+    kept = keep_across_levels(members, strength, level, events)
     for row in rows:
         row["kept"] = row["cluster_id"] in kept
     clusters = pd.DataFrame(rows, columns=list(Clusters.to_schema().columns))

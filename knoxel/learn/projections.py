@@ -66,7 +66,7 @@ from scipy.spatial.distance import pdist
 
 from knoxel.learn.clusters import cluster_mean, relation_membership
 from knoxel.learn.params import LearnParams
-from knoxel.relations import CONTEXTS, RELATION_DOMAINS
+from knoxel.relations import CONTEXTS, RELATION_DOMAINS, classify
 from schemas.knoxels import ORIGIN, PROPERTIES, RELATION_DIMENSIONS
 from schemas.learning import Projections
 
@@ -84,8 +84,12 @@ class Projection:
 
     @property
     def level(self) -> int:
-        """Number of property dimensions dropped (0 = identity projection)."""
-        return 2 * len(PROPERTIES) - len(self.src) - len(self.tgt)
+        """Number of property dimensions dropped (0 = identity projection).
+
+        For ``at`` the origin's target properties count as dropped: they are the same constant
+        (``ORIGIN``) in every origin knoxel and say nothing about the key events, so keeping
+        them does not make a place more concrete than a relation to an object's properties."""
+        return projection_level(self.domain, self.src, self.tgt)
 
     @property
     def columns(self) -> list[str]:
@@ -123,6 +127,13 @@ class SearchResult:
     n_clusterings: int
     n_pairs: int
     by_id: dict[int, Projection] = field(default_factory=dict)
+    levels: tuple[int, ...] = ()
+
+
+def projection_level(domain: str, src: tuple[str, ...], tgt: tuple[str, ...]) -> int:
+    """The search level of a projection (see ``Projection.level``)."""
+    kept_tgt = 0 if domain == "at" else len(tgt)
+    return 2 * len(PROPERTIES) - len(src) - kept_tgt
 
 
 def _subsets(props: Iterable[str]) -> list[tuple[str, ...]]:
@@ -142,7 +153,7 @@ def enumerate_projections() -> list[Projection]:
 
     def key(item):
         dom, src, tgt = item
-        level = 2 * len(PROPERTIES) - len(src) - len(tgt)
+        level = projection_level(dom, src, tgt)
         return (level, -len(src), DOMAIN_ORDER.index(dom),
                 [order[p] for p in src], [order[p] for p in tgt])
 
@@ -153,9 +164,10 @@ def enumerate_projections() -> list[Projection]:
 class _Domain:
     """The knoxels taking part in one relation domain, as arrays."""
 
-    def __init__(self, knoxels: pd.DataFrame, domain: str):
+    def __init__(self, knoxels: pd.DataFrame, domain: str, supported: np.ndarray):
         kind = knoxels["target_kind"].to_numpy()
-        mask = kind == ORIGIN if domain == "at" else kind != ORIGIN
+        # ``at``: only key events where the source was put down with nothing under it
+        mask = (kind == ORIGIN) & ~supported if domain == "at" else kind != ORIGIN
         sub = knoxels.loc[mask]
         self.name = domain
         self.ids = sub["knoxel_id"].to_numpy(dtype=np.int64)
@@ -184,6 +196,29 @@ class _Domain:
 
     def n_events(self, rows: np.ndarray) -> int:
         return int(np.unique(self.events[rows]).size)
+
+
+def supported_events(knoxels: pd.DataFrame) -> np.ndarray:
+    """Per knoxel: whether its key event put the source on or into another object.
+
+    True when some object knoxel of the same (demo, keyframe) is a member of a relation
+    prototype (``knoxel.relations.classify``: ``on`` a non-pallet, ``in`` a pallet, the rule
+    the planner's initial state uses). Those key events are explained by a relation to an
+    object; their origin knoxels do not take part in ``at`` (an absolute place is what an
+    object is put down at with nothing under it)."""
+    if knoxels.empty:
+        return np.zeros(0, dtype=bool)
+    feats = {d: knoxels[d].to_numpy(dtype=float) for d in RELATION_DIMENSIONS}
+    names, _ = classify(feats)
+    pallet = knoxels["tgt_shape"].astype(str).to_numpy() == "pallet"
+    obj = knoxels["target_kind"].to_numpy() != ORIGIN
+    rel = np.array([n if n is not None else "" for n in names], dtype=object)
+    member = obj & (((rel == "on") & ~pallet) | ((rel == "in") & pallet))
+    event = pd.MultiIndex.from_arrays([knoxels["demo"].to_numpy(), knoxels["keyframe"].to_numpy()])
+    codes = pd.factorize(event)[0]
+    hit = np.zeros(int(codes.max()) + 1, dtype=bool)
+    hit[codes[member]] = True
+    return hit[codes]
 
 
 def _distances(x: np.ndarray, mismatch_sq: np.ndarray | None = None) -> np.ndarray:
@@ -289,13 +324,17 @@ class _ExhaustiveEvaluator(_Evaluator):
 
 def _search(knoxels: pd.DataFrame, params: LearnParams, make: Callable[..., _Evaluator], stop: bool) -> SearchResult:
     knoxels = knoxels.sort_values("knoxel_id", kind="stable").reset_index(drop=True)
-    domains = {d: _Domain(knoxels, d) for d in DOMAIN_ORDER}
+    supported = supported_events(knoxels)
+    domains = {d: _Domain(knoxels, d, supported) for d in DOMAIN_ORDER}
     evaluate = make(domains, params)
     ids = knoxels["knoxel_id"].to_numpy(dtype=np.int64)
     rel = knoxels[RELATION_DIMENSIONS].to_numpy(dtype=float)
+    event_of = dict(zip(ids.tolist(), pd.factorize(pd.MultiIndex.from_arrays(
+        [knoxels["demo"].to_numpy(), knoxels["keyframe"].to_numpy()]))[0].tolist()))
+    n_events = len(set(event_of.values()))
     projections = enumerate_projections()
-    rows, level_found, stop_level = [], [], None
-    all_found: list[FoundCluster] = []
+    rows, found_levels, all_found = [], [], []
+    explained: set[int] = set()
     for level in sorted({pr.level for pr in projections}):
         level_found = []
         for proj in (pr for pr in projections if pr.level == level):
@@ -313,13 +352,17 @@ def _search(knoxels: pd.DataFrame, params: LearnParams, make: Callable[..., _Eva
         if not stop:
             all_found.extend(level_found)
             continue
-        if any(_survives(ids, rel, c) for c in level_found):
-            stop_level = level
-            break
+        surviving = [c for c in level_found if _survives(ids, rel, c)]
+        if surviving:
+            found_levels.append(level)
+            all_found.extend(level_found)
+            explained.update(event_of[k] for c in surviving for k in c.knoxel_ids)
+            # A more general level can only add concepts for key events no concrete one explains.
+            if len(explained) == n_events:
+                break
     table = Projections.validate(pd.DataFrame(rows, columns=list(Projections.to_schema().columns)))
-    clusters = level_found if stop and stop_level is not None else (all_found if not stop else [])
-    return SearchResult(table, clusters, stop_level, evaluate.n_clusterings, evaluate.n_pairs,
-                        {pr.projection_id: pr for pr in projections})
+    return SearchResult(table, all_found, found_levels[0] if found_levels else None, evaluate.n_clusterings,
+                        evaluate.n_pairs, {pr.projection_id: pr for pr in projections}, tuple(found_levels))
 
 
 def _survives(ids: np.ndarray, rel: np.ndarray, cluster: FoundCluster) -> bool:

@@ -75,7 +75,8 @@ def test_experiment2_keeps_intersections_and_redundant_target_properties(exp2_ru
     assert chosen[["src_properties", "tgt_properties", "relation_domain"]].values.tolist() == [
         ["shape", "color,shape,instance_of", "in"]]
     targets = [json.loads(t) for t in r.concepts["target"]]
-    assert {"color": "yellow", "shape": "pallet", "instance_of": "bright_pallet"} in targets
+    assert {"color": "white", "shape": "pallet", "instance_of": "bright_pallet"} in targets
+    assert {"color": "black", "shape": "pallet", "instance_of": "dark_pallet"} in targets
 
 
 def test_experiment2_words(exp2_runs):
@@ -97,9 +98,12 @@ def test_origin_concept_and_distractor(seed):
     place = json.loads(r.concepts.iloc[0]["target"])["place"]
     assert all(round(v, 3) == v for v in place)  # millimetres
     assert r.concepts.iloc[0]["words"] == "Put every blue cube at (0.25, 0.20) on its desk."
-    # the distractor's key event is in no cluster at all
+    # the distractor's key event is in no kept cluster (the search goes on to more general
+    # levels for it, since no concrete concept explains it, and finds nothing there)
     distractor = set(k.loc[k["source_id"] == "red_prism_1", "knoxel_id"])
-    assert not distractor & set(r.memberships["knoxel_id"])
+    kept = set(r.clusters.loc[r.clusters["kept"], "cluster_id"])
+    assert not distractor & set(r.memberships.loc[r.memberships["cluster_id"].isin(kept), "knoxel_id"])
+    assert r.projections["level"].max() == 6  # every level was searched
 
 
 def test_distractor_alone_forms_no_concept():

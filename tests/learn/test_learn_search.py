@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import pytest
 from pydantic import ValidationError
@@ -28,7 +29,10 @@ def test_enumeration_order_and_count():
     assert [p.projection_id for p in projs] == list(range(len(projs)))
     assert [p.level for p in projs] == sorted(p.level for p in projs)
     assert projs[0].level == 0 and projs[0].src == projs[0].tgt == ("color", "shape", "instance_of")
-    assert {p.domain for p in projs if p.level == 0} == {"on", "in", "at"}
+    assert {p.domain for p in projs if p.level == 0} == {"on", "in"}
+    # the origin's constant target properties count as dropped: a place is never more
+    # concrete than a relation keeping the same source properties and any target property
+    assert min(p.level for p in projs if p.domain == "at") == 3
     assert all(p.tgt == ("color", "shape", "instance_of") for p in projs if p.domain == "at")
     assert len({(p.domain, p.src, p.tgt) for p in projs}) == len(projs)
 
@@ -103,7 +107,7 @@ def test_groups_are_the_agreeing_knoxels():
     from knoxel.learn.projections import _Domain
 
     k = knoxels_of(random_demos(400, seed=9), seed=9)
-    dom = _Domain(k, "on")
+    dom = _Domain(k, "on", np.zeros(len(k), dtype=bool))
     cols = ["src_color", "src_shape", "src_instance_of", "tgt_color", "tgt_shape", "tgt_instance_of"]
     sub = k[k["target_kind"] == "object"]
     for c in (cols, cols[:2], cols[3:5], ["tgt_instance_of"], []):

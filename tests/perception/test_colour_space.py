@@ -11,13 +11,37 @@ from knoxel.relations import ON
 from knoxel.space import Context, Domain, Prototype, differences, discrete_mismatch, distance, nearest_prototype
 
 
-def test_four_focal_prototypes_and_their_hues():
+def test_focal_prototypes_are_the_papers_hues_and_three_achromatic():
     names = [p.name for p in FOCAL_COLOURS]
-    assert sorted(names) == ["blue", "green", "red", "yellow"]
-    hues = {p.name: p.centre[0] for p in FOCAL_COLOURS}
+    assert sorted(names) == ["black", "blue", "green", "grey", "red", "white", "yellow"]
+    hues = {p.name: p.centre[0] for p in FOCAL_COLOURS if p.name in FOCAL_HUES}
     assert hues == pytest.approx({"red": 0.0, "yellow": 1 / 6, "green": 1 / 3, "blue": 2 / 3})
-    assert all(p.centre[1:] == (1.0, 1.0) for p in FOCAL_COLOURS)
-    assert FOCAL_HUES == pytest.approx(hues)
+    assert all(p.centre[1:] == (1.0, 1.0) and p.context.weights == HSV_CONTEXT.weights
+               for p in FOCAL_COLOURS if p.name in FOCAL_HUES)
+    # achromatic: saturation 0, and hue (undefined there) has no weight
+    achromatic = {p.name: p for p in FOCAL_COLOURS if p.name not in FOCAL_HUES}
+    assert set(achromatic) == {"white", "grey", "black"}
+    assert all(p.centre[1] == 0.0 and p.context.weights[0] == 0.0 for p in achromatic.values())
+
+
+@pytest.mark.parametrize("rgb, name", [
+    ([0.92, 0.92, 0.88], "white"),  # experiment 2's bright pallet (was "yellow" with hues only)
+    ([0.15, 0.15, 0.18], "black"),  # its dark pallet (was "blue")
+    ([0.5, 0.5, 0.5], "grey"), ([1.0, 1.0, 1.0], "white"), ([0.0, 0.0, 0.0], "black"),
+    ([0.7, 0.2, 0.2], "red"),  # a dull red (saturation 0.7, value 0.7): still a hue
+])
+def test_unsaturated_colours_ground_to_achromatic_prototypes(rgb, name):
+    assert ground_colour(np.array(rgb)) == [name]
+
+
+def test_focal_colour_table_is_data():
+    from knoxel.colour import load_focal_colours
+
+    protos = load_focal_colours("name,hue_deg,saturation,value,w_hue,w_saturation,w_value\n"
+                                "red,0,1,1,1,0.2,0.2\ncyan,180,1,1,1,0.2,0.2\n")
+    assert ground_colour(np.array([0.1, 0.9, 0.9]), protos) == ["cyan"]
+    with pytest.raises(ValueError, match="line 2"):
+        load_focal_colours("name,hue_deg,saturation,value,w_hue,w_saturation,w_value\nred,x,1,1,1,1,1\n")
 
 
 @pytest.mark.parametrize("rgb, name", [
