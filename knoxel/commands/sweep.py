@@ -22,6 +22,23 @@ ADDRESS = typer.Option(None, "--address", help="with --runner dask: the schedule
                                                "(tcp://HOST:PORT); default: a local cluster of two workers")
 
 
+def expand_scenarios(scenarios: list[Path]) -> list[Path]:
+    """The scenario files: a folder argument (a generated suite) stands for its *.yaml files."""
+    from knoxel.errors import InputError
+
+    out: list[Path] = []
+    for s in scenarios:
+        s = Path(s)
+        if s.is_dir():
+            files = sorted(s.glob("*.yaml"))
+            if not files:
+                raise InputError(f"{s}: a folder of scenarios, but it holds no *.yaml file")
+            out.extend(files)
+        else:
+            out.append(s)
+    return out
+
+
 def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address: Optional[str],
             sets: Optional[list[str]]) -> dict[str, Any]:
     """The sweep flow's parameters, checked (InputError / ScenarioError, exit 2) before anything runs."""
@@ -39,7 +56,7 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
             raise InputError("--runner dask needs prefect-dask: pip install prefect-dask") from None
     seed_list = helpers.parse_seeds(seeds)
     overrides = _overrides(sets)
-    paths = [str(Path(s).resolve()) for s in scenarios]
+    paths = [str(p.resolve()) for p in expand_scenarios(scenarios)]
     data_dir = str(Path(data).resolve())
     plan_runs(paths, seed_list, data_dir, overrides)
     return {"scenarios": paths, "seeds": seed_list, "data_dir": data_dir, "runner": runner, "address": address,
@@ -73,7 +90,7 @@ def register(app: typer.Typer) -> None:
     from knoxel.errors import InputError, KnoxelError
 
     @app.command()
-    def sweep(scenarios: list[Path] = typer.Argument(..., help="scenario files"), seeds: str = SEEDS,
+    def sweep(scenarios: list[Path] = typer.Argument(..., help="scenario files, or folders of them (their *.yaml)"), seeds: str = SEEDS,
               data: Path = DATA, runner: str = RUNNER, address: Optional[str] = ADDRESS,
               set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
         """Run each SCENARIO for each seed (DATA/<scenario>/seed-<n>), judge each run, print the pass rates."""

@@ -15,7 +15,9 @@ A ``Concepts`` row holds ``source`` and ``target`` as JSON objects property -> c
 (property names ``color``, ``shape``, ``instance_of``), with the properties the chosen
 projection kept. For an ``at`` concept the target is the desk place instead:
 ``{"place": [x, y]}``, the cluster knoxel's (dx, dy) relative to the desk origin (the centre
-of the desk top) in metres, rounded to ``LearnParams.place_decimals`` (mm).
+of the desk top) in metres, rounded to ``LearnParams.place_decimals`` (mm), and the height
+it was demonstrated at: ``"height"``, the source's bottom above the desk top (the cluster
+knoxel's gap_z to the origin; 0 = standing on the desk), so that the goal keeps it.
 """
 
 from __future__ import annotations
@@ -53,7 +55,8 @@ def ground_concepts(clusters: pd.DataFrame, params: LearnParams | None = None) -
         source = _properties(row, "src")
         if relation == "at":
             place = [round(float(row["dx"]), params.place_decimals), round(float(row["dy"]), params.place_decimals)]
-            target = {"place": [v + 0.0 for v in place]}  # + 0.0: no "-0.0"
+            height = round(float(row["gap_z"]), params.place_decimals)
+            target = {"place": [v + 0.0 for v in place], "height": height + 0.0}  # + 0.0: no "-0.0"
         else:
             target = _properties(row, "tgt")
         rows.append({

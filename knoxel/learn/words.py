@@ -37,6 +37,9 @@ def concept_words(relation: str, source: Mapping[str, str], target: Mapping) -> 
     s = describe(source)
     if relation == "at":
         x, y = target["place"]
+        height = float(target.get("height", 0.0))
+        if abs(height) >= 0.005:  # said in cm; below half a cm it is standing on the desk
+            return f"Put every {s} at ({x:.2f}, {y:.2f}), {height * 100:.0f} cm above its desk top."
         return f"Put every {s} at ({x:.2f}, {y:.2f}) on its desk."
     t = describe(target)
     preposition = {"on": "on", "in": "into"}.get(relation, relation)

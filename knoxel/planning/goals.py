@@ -34,12 +34,14 @@ import json
 from dataclasses import dataclass
 from typing import Iterable, Mapping
 
+import numpy as np
 import pandas as pd
 import unified_planning.shortcuts as ups
 from unified_planning.model.fnode import FNode
 
 from knoxel.planning.domain import PROPERTIES, RELATIONS, count_object
 from knoxel.planning.problem import ProblemObjects, WorldState, place_constant
+from knoxel.relations import AT_CONTEXT, ON
 
 
 @dataclass(frozen=True)
@@ -61,17 +63,61 @@ class ConceptGoal:
         return [*self.source.items(), *self.target.items()]
 
 
-def parse_concept(row: Mapping) -> tuple[int, str, dict[str, str], dict[str, str]]:
-    """(concept_id, relation, P_s, P_t) of one ``Concepts`` row; ``at`` targets become place names."""
+# An ``at`` goal puts its object down on the desk top at a place; a demonstrated height (the
+# source's bottom above the desk top) within this of 0 is "standing on the desk" (the tolerance
+# of resting: the ``on`` prototype's semi-axis in gap_z).
+AT_HEIGHT_TOLERANCE = float(1.0 / np.sqrt(ON.context.weights[ON.domain.dims.index("gap_z")]))
+
+
+def _place_of(cid: int, target: Mapping) -> tuple[float, float]:
+    if not {"place"} <= set(target) <= {"place", "height"}:
+        raise ValueError(f"concept {cid}: an 'at' target is {{\"place\": [x, y], \"height\": h}}, got {target}")
+    xy = target["place"]
+    if not (isinstance(xy, (list, tuple)) and len(xy) == 2):
+        raise ValueError(f"concept {cid}: an 'at' place is [x, y] (m), got {xy!r}")
+    height = float(target.get("height", 0.0))
+    if abs(height) > AT_HEIGHT_TOLERANCE:
+        raise ValueError(f"concept {cid}: demonstrated {height:.3f} m above the desk top; a desk place holds an "
+                         f"object standing on the desk top, so this 'at' goal could not keep that height")
+    return float(xy[0]), float(xy[1])
+
+
+def place_slots(concepts: pd.DataFrame) -> dict[str, tuple[float, float]]:
+    """Place constant of every ``at`` concept's place -> the [x, y] of the slot it takes.
+
+    A place is a region, not a point: an object set down there occupies the ``at`` context's
+    ellipse around it (``knoxel.relations.AT_CONTEXT``, the same region by which the initial
+    state says a block is "at" a place). Two places whose regions overlap are one slot (the
+    first in concept order names it), so that a plan can never put two objects a few
+    millimetres apart: the slot holds one object (capacity 1)."""
+    axes = 1.0 / np.sqrt(np.asarray(AT_CONTEXT.weights, float))[[AT_CONTEXT.domain.dims.index(d) for d in ("dx", "dy")]]
+    slots: list[tuple[float, float]] = []
+    out: dict[str, tuple[float, float]] = {}
+    for row in concepts.sort_values("concept_id").to_dict("records"):
+        if row["relation"] != "at":
+            continue
+        target = json.loads(row["target"]) if isinstance(row["target"], str) else dict(row["target"])
+        xy = _place_of(int(row["concept_id"]), target)
+        same = [s for s in slots if float(np.sqrt(np.sum(((np.subtract(xy, s)) / axes) ** 2))) <= 2.0]
+        if not same:
+            slots.append(xy)
+        out.setdefault(place_constant(xy), same[0] if same else xy)
+    return out
+
+
+def parse_concept(row: Mapping, slots: Mapping[str, tuple[float, float]] | None = None
+                  ) -> tuple[int, str, dict[str, str], dict[str, str]]:
+    """(concept_id, relation, P_s, P_t) of one ``Concepts`` row; ``at`` targets become the
+    constant of the slot their place takes (``slots``: ``place_slots`` of the whole table;
+    without it each place is its own slot)."""
     cid, rel = int(row["concept_id"]), str(row["relation"])
     if rel not in RELATIONS:
         raise ValueError(f"concept {cid}: unknown relation {rel!r} (one of {sorted(RELATIONS)})")
     source = json.loads(row["source"]) if isinstance(row["source"], str) else dict(row["source"])
     target = json.loads(row["target"]) if isinstance(row["target"], str) else dict(row["target"])
     if rel == "at":
-        if set(target) != {"place"}:
-            raise ValueError(f"concept {cid}: an 'at' target is {{\"place\": [x, y]}}, got {target}")
-        target = {"place": place_constant(target["place"])}
+        const = place_constant(_place_of(cid, target))
+        target = {"place": place_constant((slots or {}).get(const, _place_of(cid, target)))}
     for side, props in (("source", source), ("target", target)):
         for k, v in props.items():
             if k not in PROPERTIES or (k == "place") != (side == "target" and rel == "at"):
@@ -82,13 +128,8 @@ def parse_concept(row: Mapping) -> tuple[int, str, dict[str, str], dict[str, str
 
 
 def concept_places(concepts: pd.DataFrame) -> list[tuple[float, float]]:
-    """The distinct desk places [x, y] that the ``at`` concepts refer to."""
-    out: dict[str, tuple[float, float]] = {}
-    for row in concepts.to_dict("records"):
-        if row["relation"] == "at":
-            xy = json.loads(row["target"])["place"] if isinstance(row["target"], str) else row["target"]["place"]
-            out.setdefault(place_constant(xy), (float(xy[0]), float(xy[1])))
-    return list(out.values())
+    """The distinct desk slots [x, y] that the ``at`` concepts refer to (``place_slots``)."""
+    return list(dict.fromkeys(place_slots(concepts).values()))
 
 
 def choose_goal(cid: int, rel: str, source: Mapping[str, str], target: Mapping[str, str], state: WorldState) -> ConceptGoal:
@@ -107,7 +148,8 @@ def choose_goal(cid: int, rel: str, source: Mapping[str, str], target: Mapping[s
 
 def choose_goals(concepts: pd.DataFrame, state: WorldState) -> list[ConceptGoal]:
     """One ``ConceptGoal`` per row of a ``Concepts`` table, in concept order."""
-    return [choose_goal(*parse_concept(r), state) for r in concepts.sort_values("concept_id").to_dict("records")]
+    slots = place_slots(concepts)
+    return [choose_goal(*parse_concept(r, slots), state) for r in concepts.sort_values("concept_id").to_dict("records")]
 
 
 def _props(po: ProblemObjects, props: Mapping[str, str], x) -> FNode:

@@ -94,7 +94,8 @@ def test_origin_concept_and_distractor(seed):
     k = knoxels_of(origin_demos(distractor=True), seed=seed)
     r = learn(k)
     assert as_dicts(r.concepts) == [{"relation": "at", "source": {"color": "blue", "shape": "cube"},
-                                     "target": {"place": pytest.approx([0.25, 0.20], abs=0.004)}}]
+                                     "target": {"place": pytest.approx([0.25, 0.20], abs=0.004),
+                                                "height": pytest.approx(0.0, abs=0.003)}}]
     place = json.loads(r.concepts.iloc[0]["target"])["place"]
     assert all(round(v, 3) == v for v in place)  # millimetres
     assert r.concepts.iloc[0]["words"] == "Put every blue cube at (0.25, 0.20) on its desk."
