@@ -1,0 +1,53 @@
+"""`knoxel generate`: a suite of scenario files drawn from concept families (``knoxel.generate``).
+
+    knoxel generate --out scenarios/generated --count 24 --seed 1 [--families tower,sort_colour]
+
+Deterministic: the same options write the same files. Every file's ``expect`` is checked
+before it is written; ``knoxel sweep DIR --seeds 1`` runs the folder as a suite.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    def generate(out: Path = typer.Option(..., "--out", help="the folder to write the scenario files into"),
+                 count: int = typer.Option(12, "--count", help="how many scenarios (families taken in turn)"),
+                 seed: int = typer.Option(1, "--seed", help="the seed every draw derives from"),
+                 families: Optional[str] = typer.Option(None, "--families",
+                                                        help="comma list of families (default: all; see --list)"),
+                 list_: bool = typer.Option(False, "--list", help="list the families and exit"),
+                 debug: bool = typer.Option(False, "--debug", help="show tracebacks")) -> None:
+        """Write COUNT generated scenarios (the SCENARIOS.md contract, with `family:`) into OUT."""
+        from knoxel.cli import _fail, out as console
+
+        try:
+            from knoxel import generate as g
+            from knoxel.errors import InputError
+
+            if list_:
+                for name, fn in g.FAMILIES.items():
+                    console.print(name, highlight=False)
+                return
+            if count < 1:
+                raise InputError(f"--count {count}: must be at least 1")
+            try:
+                names = g.parse_families(families)
+            except ValueError as e:
+                raise InputError(str(e)) from None
+            if out.exists() and not out.is_dir():
+                raise InputError(f"--out {out}: exists and is not a folder")
+            docs = g.generate_suite(names, count, seed)
+            paths = g.write_suite(docs, out)
+            by_family: dict[str, int] = {}
+            for d in docs:
+                by_family[d["family"]] = by_family.get(d["family"], 0) + 1
+            console.print(f"wrote {len(paths)} scenarios to {out}: "
+                          + ", ".join(f"{k} {v}" for k, v in by_family.items()), highlight=False, soft_wrap=True)
+        except (Exception,) as e:  # noqa: BLE001 - one line for the user
+            _fail(e, debug)
