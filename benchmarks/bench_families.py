@@ -1,0 +1,96 @@
+"""The family benchmark: generated scenarios of every concept family, end to end, judged.
+
+    python benchmarks/bench_families.py [--count 100] [--seed 1] [--families a,b] [--data DIR]
+
+``knoxel generate`` writes COUNT scenarios (families taken in turn) into DATA/suite, ``knoxel
+sweep DATA/suite --seeds 1`` runs each through the whole chain (real simulator, planners,
+Prefect) and judges it by SCENARIOS.md; this prints the pass rate per family beside the
+targets (95 % overall, 90 % in every family) and the cause of each failure: the stage that
+failed, or which criterion of the judging rule did not hold, with what was learned.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from benchmarks._table import print_table  # noqa: E402
+
+KNOXEL = str(ROOT / ".venv" / "bin" / "knoxel")
+TARGET_OVERALL, TARGET_FAMILY = 0.95, 0.90
+
+
+def cause(row, expected: list[dict]) -> str:
+    """One line: why a run failed."""
+    if row["error"]:
+        return row["error"]
+    if not row["concepts_match"]:
+        learned = [c.get("words") or c for c in json.loads(row["concepts"])]
+        want = [f"{c['relation']} {c['source']} -> {c['target']}" for c in expected]
+        return f"concepts: learned {learned}; expected {want}"
+    missing = [k for k in ("goal_satisfied", "goal_satisfied_truth", "relations_match") if not row[k]]
+    return "not " + ", ".join(missing)
+
+
+def run(count: int, seed: int, families: str | None, data: Path, echo: bool = True) -> tuple[list[list[str]], dict]:
+    """Generate, sweep, tabulate. Returns the table rows and a summary."""
+    from knoxel.scenario import load_scenario
+    from knoxel.store import Store
+
+    suite = data / "suite"
+    gen = [KNOXEL, "generate", "--out", str(suite), "--count", str(count), "--seed", str(seed)]
+    if families:
+        gen += ["--families", families]
+    subprocess.run(gen, check=True, capture_output=not echo)
+    t0 = time.perf_counter()
+    sweep = subprocess.run([KNOXEL, "sweep", str(suite), "--seeds", "1", "--data", str(data / "runs")],
+                           capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    if sweep.returncode != 0:
+        raise SystemExit(f"knoxel sweep failed: {sweep.stderr.strip()}")
+    store = Store(data / "runs")
+    df = store.load(store.current("sweep"))
+    specs = {p.stem: load_scenario(p) for p in sorted(suite.glob("*.yaml"))}
+    by_family: dict[str, list] = {}
+    failures = []
+    for r in df.to_dict("records"):
+        sc = specs[Path(r["scenario_path"]).stem]
+        by_family.setdefault(sc.family, []).append(r)
+        if not r["passed"]:
+            failures.append((sc.family, sc.name, cause(r, [c.model_dump() for c in sc.reproduction.expect.concepts])))
+    rows = []
+    for fam, rs in by_family.items():
+        n, ok = len(rs), sum(bool(r["passed"]) for r in rs)
+        rows.append([fam, str(n), str(ok), f"{100 * ok / n:.0f} %", "yes" if ok / n >= TARGET_FAMILY else "no"])
+    n = len(df)
+    ok = int(df["passed"].sum())
+    rows.append(["all", str(n), str(ok), f"{100 * ok / max(n, 1):.0f} %", "yes" if ok / max(n, 1) >= TARGET_OVERALL else "no"])
+    return rows, {"failures": failures, "seconds": seconds, "runs": n}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--count", type=int, default=100, help="how many generated scenarios (default 100)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--families", default=None, help="comma list (default: every family)")
+    ap.add_argument("--data", type=Path, default=None, help="where suite and runs go (default: a temp dir)")
+    args = ap.parse_args(argv)
+    data = args.data or Path(tempfile.mkdtemp(prefix="knoxel-families-"))
+    rows, summary = run(args.count, args.seed, args.families, data)
+    print(f"{summary['runs']} generated scenarios (seed {args.seed}), end to end in {summary['seconds']:.0f} s; "
+          f"data: {data}")
+    print_table(["family", "scenarios", "passed", "pass rate", f"target met (>= {TARGET_FAMILY:.0%}, all >= {TARGET_OVERALL:.0%})"], rows)
+    for fam, name, why in summary["failures"]:
+        print(f"- {name} ({fam}): {why}")
+
+
+if __name__ == "__main__":
+    main()
