@@ -12,6 +12,8 @@
   (``bench_simulation.py``).
 * The projection search, pruned against exhaustive (``bench_projection_search.py``, small sizes).
 * The planners against each other on the paper's scenes (``bench_planners.py``).
+* The concept families: ``--family-count`` (default 100) generated scenarios end to end, the
+  pass rate per family and the cause of each failure (``bench_families.py``; ``0`` leaves it out).
 
 Every number is one run (no repetitions): the point is the orders of magnitude.
 """
@@ -31,7 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks import bench_planners, bench_projection_search, bench_simulation  # noqa: E402
+from benchmarks import bench_families, bench_planners, bench_projection_search, bench_simulation  # noqa: E402
 from benchmarks._table import print_table  # noqa: E402
 
 SCENARIOS = ("experiment1", "experiment2")
@@ -167,6 +169,8 @@ def main(argv=None) -> None:
     ap.add_argument("--search-sizes", type=int, nargs="+", default=[100, 1000])
     ap.add_argument("--search-budget", type=float, default=20.0)
     ap.add_argument("--skip-runs", action="store_true", help="leave out the `knoxel run` timings")
+    ap.add_argument("--family-count", type=int, default=100,
+                    help="generated scenarios for the family benchmark (0: leave it out)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[list[str]] = []
@@ -182,6 +186,14 @@ def main(argv=None) -> None:
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)
+    if args.family_count > 0:
+        print("  concept families ...", file=sys.stderr, flush=True)
+        root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
+        fam_rows, summary = bench_families.run(args.family_count, 1, None, root / "families", echo=False)
+        print(f"\nconcept families: {summary['runs']} generated scenarios end to end in {summary['seconds']:.0f} s")
+        print_table(["family", "scenarios", "passed", "pass rate", "target met (>= 90 %, all >= 95 %)"], fam_rows)
+        for fam, name, why in summary["failures"]:
+            print(f"- {name} ({fam}): {why}")
 
 
 if __name__ == "__main__":

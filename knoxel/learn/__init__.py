@@ -2,10 +2,10 @@
 
 ``learn(knoxels, params)`` runs the whole learner:
 1. ``projections.search_projections``: the pruned projection search, from concrete to
-   general, stopping at the most concrete level where a cluster survives the relation
-   prototype check (or is an absolute-position cluster);
-2. ``clusters.cluster_tables``: cluster knoxels, prototype membership, the irredundancy rule,
-   which projections are chosen;
+   general, over every level where a cluster survives the relation prototype check (or is
+   an absolute-position cluster), until every key event is explained;
+2. ``clusters.cluster_tables``: cluster knoxels, prototype membership, the levels and the
+   irredundancy rule, which projections are chosen;
 3. ``grounding.ground_concepts``: concepts as JSON property maps plus a relation, and
    ``words`` for each.
 """

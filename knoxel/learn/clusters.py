@@ -13,7 +13,15 @@ and the ``on`` and ``in`` regions are disjoint anyway (resting *on* means no z o
 resting *in* means a deep one). A cluster of the ``at`` domain (target = the workdesk
 origin) is always kept as an absolute-position concept (section 4.8).
 
-Redundancy among the prototype members of the stopping level (``drop_redundant``): a level
+Levels (``keep_across_levels``): the search returns the clusters of every level where one
+survives. They are taken level by level from concrete to general: a cluster of a more
+general level is a candidate only when none of its key events (demo, keyframe) is explained
+by a cluster kept at a more concrete level -- it is then a concept of its own (stacking
+beside sorting), not a generalisation of one already found ("object on object" beside
+"yellow on green", which the paper's concrete-to-general order rules out). Among a level's
+candidates the irredundancy rule below decides.
+
+Redundancy among the prototype members of one level (``drop_redundant``): a level
 can hold clusters of several projections that explain the same key events, e.g. in the
 traffic-light demo "cube on cube" (src shape, tgt shape) covers the two stacking events of the
 all-cube demonstration, which "yellow on green" and "red on yellow" (src colour, tgt colour)

@@ -12,21 +12,33 @@ point without extent, so under the intersection domain every origin knoxel looks
 (its overlap fractions are all 0) and would form one big meaningless cluster; and the ``on``
 gap to a point is just the height of the source's bottom. Conversely the absolute ``at``
 position of a source relative to another *object* is what ``on`` already measures.
+Only the origin knoxels of key events where the source was put down *with nothing under it*
+take part in ``at`` (``supported_events``): a key event whose source rests on or in another
+object (a member of the ``on``/``in`` prototype with some object knoxel of the same event) is
+explained by that relation, and its position relative to the desk is a consequence of where
+the target stood. Otherwise two towers built at the same desk spot (the paper's own 4.8
+example) would give "yellow at (-0.20, 0.10)" instead of "yellow on green".
 For ``at`` the target properties are the origin's (``ORIGIN`` in every column), identical in
 every origin knoxel, so keeping or dropping them cannot change a clustering: only the 8
-source subsets are enumerated, with the target properties kept (level = source dims dropped).
+source subsets are enumerated, and they count as *dropped* in the level (``Projection.level``
+= source dims dropped + 3): they carry no information, so a place is not more concrete than
+a relation that keeps the same source properties.
 For ``on`` and ``in`` all 2^(2n) = 64 subsets are enumerated.
 
 Order: from concrete to general, by *level* = the number of property dimensions dropped
 (0 = identity projection); within a level, projections keeping more source properties first,
 then by domain (on, in, at), then by the kept subsets. The search evaluates a whole level at
-a time and stops at the most concrete level where at least one cluster survives the relation
-prototype check of section 4.8 (or is an ``at`` cluster, which is always kept). Junk clusters
-(e.g. all-zero intersections between unrelated objects, the red-over-green pair of a
-traffic-light tower) appear at many levels; stopping at them would stop on noise, and the
-paper itself filters found clusters by the relation prototypes before they become concepts.
-All clusters of that level (every projection, every domain) are the search result; which of
-them become concepts is decided in ``knoxel.learn.clusters``.
+a time. A level where at least one cluster survives the relation prototype check of section
+4.8 (or is an ``at`` cluster, which is always kept) contributes all its clusters to the
+result; the search goes on to more general levels while some key event is explained by no
+surviving cluster so far, and stops when every key event is (a more general level can then
+add nothing: ``knoxel.learn.clusters`` keeps a more general cluster only for key events that
+no more concrete concept explains). So concepts found at different levels are learned
+together, e.g. "cube into bright pallet" (level 2: the pallet's constant colour and shape are
+kept) beside "yellow on green" (level 4). Junk clusters (e.g. all-zero intersections between
+unrelated objects, the red-over-green pair of a traffic-light tower) appear at many levels;
+they neither stop the search nor become concepts, since the paper itself filters found
+clusters by the relation prototypes before they become concepts.
 
 Clustering under a projection: agglomerative (scipy ``linkage``/``fcluster``, criterion
 ``distance`` at ``LearnParams.distance_threshold``) in the weighted space: the relation
@@ -116,8 +128,8 @@ class SearchResult:
 
     ``projections``: the ``Projections`` table of every projection considered (``chosen`` is
     still false everywhere; ``knoxel.learn.clusters`` sets it). ``clusters``: every cluster
-    found at the stopping level (empty when no level has a surviving cluster). ``level``:
-    the stopping level, or None. ``n_clusterings``: linkage computations performed;
+    found at the levels with a surviving cluster (``levels``, from concrete to general; empty
+    when there is none). ``level``: the most concrete of them, or None. ``n_clusterings``: linkage computations performed;
     ``n_pairs``: the pairwise distances those linkages ran over (their work).
     """
 

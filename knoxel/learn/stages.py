@@ -1,9 +1,9 @@
 """The learner cut at the pipeline's stage boundaries, each side working on stored tables.
 
 - ``search_tables`` (stage ``projections``, section 4.7): the projection search; a projection
-  is ``chosen`` when the search stopped at its level and it yields at least one cluster that
-  passes its relation prototype (or an absolute-position cluster). ``Memberships`` lists
-  every cluster found at the stopping level.
+  is ``chosen`` when it yields at least one cluster, at a level the search kept, that passes
+  its relation prototype (or an absolute-position cluster). ``Memberships`` lists every
+  cluster found at the levels the search kept.
 - ``clusters_table`` (stage ``clusters``, 4.8): cluster knoxels, prototype membership, and
   which clusters are kept (the redundancy rule of ``knoxel.learn.clusters``), rebuilt from
   those two tables alone.

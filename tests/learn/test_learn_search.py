@@ -114,3 +114,29 @@ def test_groups_are_the_agreeing_knoxels():
         ours = dom.groups(c)
         ref = sub.groupby(c, sort=True).ngroup().to_numpy() if c else ours * 0
         assert len(set(zip(ours, ref))) == len(set(ours)) == len(set(ref))
+
+
+def test_levels_keep_a_general_cluster_only_for_unexplained_key_events():
+    from knoxel.learn.clusters import keep_across_levels
+
+    members = {0: frozenset({1, 2}), 1: frozenset({1, 2, 3, 4}), 2: frozenset({5, 6})}
+    events = {0: frozenset({(0, 0), (1, 0)}), 1: frozenset({(0, 0), (1, 0), (0, 1)}), 2: frozenset({(0, 2), (1, 1)})}
+    strength = {c: (1, 1, 1, -c, -c) for c in members}
+    # 0 (level 2) explains two key events; 1 (level 4) generalises it over them: dropped;
+    # 2 (level 4) explains key events of its own: kept beside 0
+    assert keep_across_levels(members, strength, {0: 2, 1: 4, 2: 4}, events) == {0, 2}
+    # all at one level: the irredundancy rule alone (1 explains knoxels 3, 4 nobody else does)
+    assert keep_across_levels(members, strength, {0: 4, 1: 4, 2: 4}, events) == {1, 2}
+
+
+def test_origin_knoxels_of_supported_key_events_are_not_places():
+    """A source resting on another object at a key event takes no part in ``at``."""
+    from knoxel.learn.projections import supported_events
+
+    k = knoxels_of(experiment1_demos(), seed=1)
+    sup = supported_events(k)
+    origin = k["target_kind"] == "origin"
+    # every key event of experiment 1 stacks something: all its origin knoxels are excluded
+    assert sup[origin.to_numpy()].all()
+    k2 = knoxels_of(origin_demos(distractor=False), seed=1)
+    assert not supported_events(k2).any()  # put down on the desk top: places
