@@ -32,7 +32,7 @@ import itertools
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Callable, Iterable
 
 import numpy as np
 import yaml
@@ -148,7 +148,6 @@ class Drawn:
     objects: list[dict]  # the reproduction's objects, each with a desk
     concepts: list[dict]
     note: str
-    moved_spots: int = 0
     fixed: dict | None = None  # object id -> xy decided by the family (the same spot in every demo)
 
 
@@ -338,7 +337,6 @@ def _distractor(d: _Draw) -> Drawn:
         demo["objects"].append(x)
         demo["steps"].insert(int(d.rng.integers(0, len(demo["steps"]) + 1)), {"move": x["id"], "to": None})
     base.note += ", a distractor moved to unrelated spots"
-    base.moved_spots = 1
     return base
 
 
