@@ -37,14 +37,24 @@ def cause(row, expected: list[dict]) -> str:
         want = [f"{c['relation']} {c['source']} -> {c['target']}" for c in expected]
         return f"concepts: learned {learned}; expected {want}"
     missing = [k for k in ("goal_satisfied", "goal_satisfied_truth", "relations_match") if not row[k]]
-    return "not " + ", ".join(missing)
+    return "not " + ", ".join(missing) + _execution_note(row["data_dir"])
+
+
+def _execution_note(data_dir: str) -> str:
+    """What the learning robot last saw go wrong (the execution log's note), if anything."""
+    from knoxel.store import Store
+
+    try:
+        store = Store(data_dir)
+        log = store.load(store.current("execution_log"))
+    except Exception:  # noqa: BLE001 - no log: nothing to add
+        return ""
+    bad = log[~log["observed"].astype(bool)]
+    return f"; execution: {bad.iloc[-1]['note'][:300]}" if len(bad) else ""
 
 
 def run(count: int, seed: int, families: str | None, data: Path, echo: bool = True) -> tuple[list[list[str]], dict]:
     """Generate, sweep, tabulate. Returns the table rows and a summary."""
-    from knoxel.scenario import load_scenario
-    from knoxel.store import Store
-
     suite = data / "suite"
     gen = [KNOXEL, "generate", "--out", str(suite), "--count", str(count), "--seed", str(seed)]
     if families:
@@ -56,24 +66,41 @@ def run(count: int, seed: int, families: str | None, data: Path, echo: bool = Tr
     seconds = time.perf_counter() - t0
     if sweep.returncode != 0:
         raise SystemExit(f"knoxel sweep failed: {sweep.stderr.strip()}")
-    store = Store(data / "runs")
-    df = store.load(store.current("sweep"))
-    specs = {p.stem: load_scenario(p) for p in sorted(suite.glob("*.yaml"))}
+    rows, summary = summarize([data])
+    summary["seconds"] = seconds
+    return rows, summary
+
+
+def summarize(datas: list[Path]) -> tuple[list[list[str]], dict]:
+    """The table of one or more finished benchmark data dirs (each with suite/ and runs/)."""
+    import pandas as pd
+
+    from knoxel.scenario import load_scenario
+    from knoxel.store import Store
+
+    frames, specs = [], {}
+    for data in datas:
+        store = Store(Path(data) / "runs")
+        frames.append(store.load(store.current("sweep")))
+        specs.update({str(p.resolve()): load_scenario(p) for p in sorted((Path(data) / "suite").glob("*.yaml"))})
+    df = pd.concat(frames, ignore_index=True)
     by_family: dict[str, list] = {}
     failures = []
     for r in df.to_dict("records"):
-        sc = specs[Path(r["scenario_path"]).stem]
+        sc = specs[str(Path(r["scenario_path"]).resolve())]
         by_family.setdefault(sc.family, []).append(r)
         if not r["passed"]:
             failures.append((sc.family, sc.name, cause(r, [c.model_dump() for c in sc.reproduction.expect.concepts])))
+    from knoxel.generate import FAMILIES
+
     rows = []
-    for fam, rs in by_family.items():
+    for fam, rs in sorted(by_family.items(), key=lambda kv: list(FAMILIES).index(kv[0]) if kv[0] in FAMILIES else 99):
         n, ok = len(rs), sum(bool(r["passed"]) for r in rs)
         rows.append([fam, str(n), str(ok), f"{100 * ok / n:.0f} %", "yes" if ok / n >= TARGET_FAMILY else "no"])
     n = len(df)
     ok = int(df["passed"].sum())
     rows.append(["all", str(n), str(ok), f"{100 * ok / max(n, 1):.0f} %", "yes" if ok / max(n, 1) >= TARGET_OVERALL else "no"])
-    return rows, {"failures": failures, "seconds": seconds, "runs": n}
+    return rows, {"failures": failures, "seconds": float(df["seconds"].sum()), "runs": n}
 
 
 def main(argv=None) -> None:
@@ -82,11 +109,18 @@ def main(argv=None) -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--families", default=None, help="comma list (default: every family)")
     ap.add_argument("--data", type=Path, default=None, help="where suite and runs go (default: a temp dir)")
+    ap.add_argument("--summarize", type=Path, nargs="+", default=None,
+                    help="only tabulate these finished data dirs together (e.g. suites of several seeds)")
     args = ap.parse_args(argv)
-    data = args.data or Path(tempfile.mkdtemp(prefix="knoxel-families-"))
-    rows, summary = run(args.count, args.seed, args.families, data)
-    print(f"{summary['runs']} generated scenarios (seed {args.seed}), end to end in {summary['seconds']:.0f} s; "
-          f"data: {data}")
+    if args.summarize:
+        rows, summary = summarize(args.summarize)
+        print(f"{summary['runs']} generated scenarios from {len(args.summarize)} suite(s), "
+              f"{summary['seconds']:.0f} s of runs")
+    else:
+        data = args.data or Path(tempfile.mkdtemp(prefix="knoxel-families-"))
+        rows, summary = run(args.count, args.seed, args.families, data)
+        print(f"{summary['runs']} generated scenarios (seed {args.seed}), end to end in {summary['seconds']:.0f} s; "
+              f"data: {data}")
     print_table(["family", "scenarios", "passed", "pass rate", f"target met (>= {TARGET_FAMILY:.0%}, all >= {TARGET_OVERALL:.0%})"], rows)
     for fam, name, why in summary["failures"]:
         print(f"- {name} ({fam}): {why}")
