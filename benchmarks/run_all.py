@@ -15,6 +15,8 @@
 * Manipulation over many seeds (``bench_manipulation.py``): towers, pallets, the paper's
   scenarios, steps achieved by the simulator's truth and ``demo_steps``' agreement with it,
   printed as a second table (``--manipulation-seeds``, default 50; ``--manipulation-jobs``).
+* The concept families: ``--family-count`` (default 100) generated scenarios end to end, the
+  pass rate per family and the cause of each failure (``bench_families.py``; ``0`` leaves it out).
 
 Every number is one run (no repetitions): the point is the orders of magnitude.
 """
@@ -34,7 +36,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks import bench_manipulation, bench_planners, bench_projection_search, bench_simulation  # noqa: E402
+from benchmarks import bench_families, bench_manipulation, bench_planners, bench_projection_search, bench_simulation  # noqa: E402
 from benchmarks._table import print_table  # noqa: E402
 
 SCENARIOS = ("experiment1", "experiment2")
@@ -172,6 +174,8 @@ def main(argv=None) -> None:
     ap.add_argument("--skip-runs", action="store_true", help="leave out the `knoxel run` timings")
     ap.add_argument("--manipulation-seeds", type=int, default=50, help="seeds per manipulation case (0: leave out)")
     ap.add_argument("--manipulation-jobs", type=int, default=1, help="worker processes for the manipulation cases")
+    ap.add_argument("--family-count", type=int, default=100,
+                    help="generated scenarios for the family benchmark (0: leave it out)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[list[str]] = []
@@ -192,6 +196,14 @@ def main(argv=None) -> None:
         results = bench_manipulation.run(args.manipulation_seeds, jobs=args.manipulation_jobs)
         print(f"\nmanipulation, {args.manipulation_seeds} seeds per case:\n")
         print_table(bench_manipulation.HEADERS, bench_manipulation.rows(results))
+    if args.family_count > 0:
+        print("  concept families ...", file=sys.stderr, flush=True)
+        root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
+        fam_rows, summary = bench_families.run(args.family_count, 1, None, root / "families", echo=False)
+        print(f"\nconcept families: {summary['runs']} generated scenarios end to end in {summary['seconds']:.0f} s")
+        print_table(["family", "scenarios", "passed", "pass rate", "target met (>= 90 %, all >= 95 %)"], fam_rows)
+        for fam, name, why in summary["failures"]:
+            print(f"- {name} ({fam}): {why}")
 
 
 if __name__ == "__main__":

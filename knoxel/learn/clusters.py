@@ -13,7 +13,15 @@ and the ``on`` and ``in`` regions are disjoint anyway (resting *on* means no z o
 resting *in* means a deep one). A cluster of the ``at`` domain (target = the workdesk
 origin) is always kept as an absolute-position concept (section 4.8).
 
-Redundancy among the prototype members of the stopping level (``drop_redundant``): a level
+Levels (``keep_across_levels``): the search returns the clusters of every level where one
+survives. They are taken level by level from concrete to general: a cluster of a more
+general level is a candidate only when none of its key events (demo, keyframe) is explained
+by a cluster kept at a more concrete level -- it is then a concept of its own (stacking
+beside sorting), not a generalisation of one already found ("object on object" beside
+"yellow on green", which the paper's concrete-to-general order rules out). Among a level's
+candidates the irredundancy rule below decides.
+
+Redundancy among the prototype members of one level (``drop_redundant``): a level
 can hold clusters of several projections that explain the same key events, e.g. in the
 traffic-light demo "cube on cube" (src shape, tgt shape) covers the two stacking events of the
 all-cube demonstration, which "yellow on green" and "red on yellow" (src colour, tgt colour)
@@ -83,6 +91,25 @@ def drop_redundant(members: Mapping[int, frozenset[int]], strength: Mapping[int,
         remaining.remove(min(redundant, key=lambda c: strength[c]))
 
 
+def keep_across_levels(members: Mapping[int, frozenset[int]], strength: Mapping[int, tuple],
+                       level: Mapping[int, int], events: Mapping[int, frozenset]) -> set[int]:
+    """The clusters kept over all levels (module docstring, "Levels").
+
+    Level by level from concrete to general: the candidates of a level are its prototype
+    members none of whose key events (``events``: cluster id -> (demo, keyframe) pairs) a
+    kept cluster of a more concrete level explains; ``drop_redundant`` chooses among them;
+    the key events of those kept are explained from then on."""
+    kept: set[int] = set()
+    explained: set = set()
+    for lv in sorted(set(level.values())):
+        fresh = {c: members[c] for c in members if level[c] == lv and not (events[c] & explained)}
+        chosen = drop_redundant(fresh, strength)
+        kept |= chosen
+        for c in chosen:
+            explained |= events[c]
+    return kept
+
+
 def cluster_tables(knoxels: pd.DataFrame, search) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(Clusters, Memberships, Projections with ``chosen`` set) from a ``SearchResult``.
 
@@ -94,7 +121,7 @@ def cluster_tables(knoxels: pd.DataFrame, search) -> tuple[pd.DataFrame, pd.Data
     ids = knoxels["knoxel_id"].to_numpy(dtype=np.int64)
     rel = knoxels[RELATION_DIMENSIONS].to_numpy(dtype=float)
     rows, member_rows = [], []
-    members, strength = {}, {}
+    members, strength, level, events = {}, {}, {}, {}
     for cid, fc in enumerate(search.clusters):
         proj = search.by_id[fc.projection_id]
         sub = kx.loc[list(fc.knoxel_ids)]
@@ -113,7 +140,9 @@ def cluster_tables(knoxels: pd.DataFrame, search) -> tuple[pd.DataFrame, pd.Data
         if relation is not None:
             members[cid] = frozenset(fc.knoxel_ids)
             strength[cid] = (int(sub["demo"].nunique()), fc.n_events, len(sub), -fc.projection_id, -cid)
-    kept = drop_redundant(members, strength)
+            level[cid] = proj.level
+            events[cid] = frozenset(map(tuple, sub[["demo", "keyframe"]].to_numpy().tolist()))
+    kept = keep_across_levels(members, strength, level, events)
     for row in rows:
         row["kept"] = row["cluster_id"] in kept
     clusters = pd.DataFrame(rows, columns=list(Clusters.to_schema().columns))
