@@ -66,6 +66,13 @@ def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
     return RunSpec(scenario_path=str(scenario), data_dir=str(data), overrides=overrides)
 
 
+def _connect() -> None:
+    """The shared background Prefect server (or the user's PREFECT_API_URL), once the input is known good."""
+    from knoxel.prefect_server import connect
+
+    connect()
+
+
 def _stage_table(trace, title: str, outputs: bool = True) -> Table:
     t = Table(title=title, title_justify="left")
     t.add_column("stage")
@@ -94,6 +101,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
         if until is not None and until not in ORDER:
             raise InputError(f"--until {until}: unknown stage; stages: {', '.join(ORDER)}")
         spec = _spec(scenario, data, set_)
+        _connect()
         from flows.run import run as run_flow
 
         trace = run_flow(spec, until)
@@ -126,6 +134,7 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
             pins[art] = v
         for art in STAGES[name].inputs:  # a missing or unknown version fails here, before any flow run
             spec.store.current(art, pins.get(art))
+        _connect()
         from flows.run import stage as stage_flow
 
         trace = stage_flow(spec, name, pins)
@@ -223,6 +232,7 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), dat
             spec = _spec(scenario, data, set_)
             target = Path(data) / spec.scenario.name
             spec = spec.model_copy(update={"data_dir": str(target)})
+            _connect()
             from flows.run import run as run_flow
 
             started = time.time()

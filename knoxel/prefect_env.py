@@ -1,9 +1,9 @@
 """Prefect's settings for knoxel, applied before Prefect is imported.
 
-By default Prefect runs on its embedded temporary server (SQLite), with its home inside the
-project (``.prefect/``, git-ignored), telemetry off and no network needed. When
-``PREFECT_API_URL`` is set, that server is used instead and none of this is changed but the
-home. Anything the user already set in the environment wins.
+Prefect's home is ``prefect_home()`` (the one place that decides where it is), telemetry is
+off and no network is needed. The commands that run flows share one local background server
+(``knoxel.prefect_server``) unless ``PREFECT_API_URL`` is set, in which case that server is
+used. Anything the user already set in the environment wins.
 """
 
 from __future__ import annotations
@@ -13,8 +13,19 @@ from pathlib import Path
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
+
+def default_home() -> Path:
+    """Where Prefect's home (database, results, knoxel's server record) goes unless PREFECT_HOME is set."""
+    return PROJECT_ROOT / ".prefect"
+
+
+def prefect_home() -> Path:
+    """Prefect's home for this process: PREFECT_HOME if set, else ``default_home()``."""
+    return Path(os.environ.get("PREFECT_HOME") or default_home())
+
+
 DEFAULTS = {
-    "PREFECT_HOME": str(PROJECT_ROOT / ".prefect"),
+    "PREFECT_HOME": str(default_home()),
     "PREFECT_SERVER_ANALYTICS_ENABLED": "false",
     "PREFECT_SERVER_UI_ENABLED": "false",
     "PREFECT_CLOUD_ENABLE_ORCHESTRATION_TELEMETRY": "false",
@@ -36,7 +47,7 @@ DEFAULTS = {
 def configure() -> None:
     for key, value in DEFAULTS.items():
         os.environ.setdefault(key, value)
-    Path(os.environ["PREFECT_HOME"]).mkdir(parents=True, exist_ok=True)
+    prefect_home().mkdir(parents=True, exist_ok=True)
 
 
 configure()

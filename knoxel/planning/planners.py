@@ -38,6 +38,7 @@ from knoxel.planning.task import PlanningTask
 ups.get_environment().credits_stream = None
 
 SOLVED = (Status.SOLVED_SATISFICING, Status.SOLVED_OPTIMALLY)
+UNSOLVABLE = (Status.UNSOLVABLE_PROVEN, Status.UNSOLVABLE_INCOMPLETELY)
 
 
 @dataclass(frozen=True)
@@ -118,20 +119,28 @@ def _to_numeric(task: PlanningTask, plan: SequentialPlan) -> SequentialPlan:
 def _reason(status: Status, planner: str, timeout: float) -> str:
     if status == Status.TIMEOUT:
         return f"{planner} timed out after {timeout:g} s"
-    if status in (Status.UNSOLVABLE_PROVEN, Status.UNSOLVABLE_INCOMPLETELY):
+    if status in UNSOLVABLE:
         return f"{planner} found the goal unsolvable ({status.name})"
     return f"{planner} failed ({status.name})"
 
 
 def _culprits(task: PlanningTask, planner: str, timeout: float) -> tuple[list[int], str]:
-    """The concepts whose goal alone cannot be planned; all of them if each alone can."""
+    """The concepts whose goal alone is proven unplannable; all of them when none is.
+
+    Only a proof counts: a concept whose goal alone merely times out is undecided, not a
+    culprit, so which concepts are named never depends on how fast the machine is.
+    """
     ids = task.concept_ids
     if len(ids) == 1:
         return ids, "its goal cannot be planned"
-    alone = [c for c in ids if _run(task, planner, timeout, [c]).plan is None]
-    if alone:
-        return alone, "its goal alone cannot be planned" if len(alone) == 1 else "each of their goals alone cannot be planned"
-    return ids, "each goal can be planned alone, but not all together"
+    alone = {c: _run(task, planner, timeout, [c]).status for c in ids}
+    proven = [c for c, st in alone.items() if st in UNSOLVABLE]
+    if proven:
+        return proven, "its goal alone cannot be planned" if len(proven) == 1 else "each of their goals alone cannot be planned"
+    if all(st in SOLVED for st in alone.values()):
+        return ids, "each goal can be planned alone, but not all together"
+    undecided = ", ".join(str(c) for c, st in alone.items() if st not in SOLVED)
+    return ids, f"no concept's goal alone was proven unplannable (undecided within {timeout:g} s: concept(s) {undecided})"
 
 
 def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFrame:

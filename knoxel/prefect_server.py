@@ -1,0 +1,262 @@
+"""The local Prefect server that knoxel commands share: found, health-checked, started, stopped.
+
+The first command that runs a flow starts ``knoxel.prefect_supervisor`` in the background; later
+commands find it through its record, check its health and use it, so no command pays for a
+server start of its own. A user's ``PREFECT_API_URL`` wins over all of this.
+
+Files in Prefect's home (``prefect_env.prefect_home()``):
+
+- ``server.json``: pid, port, API URL and idle time of the running server;
+- ``server.lock``: held exclusively while a command finds, starts or stops the server, so two
+  commands started at once start one server, and the server cannot withdraw meanwhile;
+- ``server.clients``: held shared by every command that uses the server; the server stops
+  itself only when it can take it exclusively (the kernel drops a killed command's hold);
+- ``server.last_use``: touched when a command starts and ends using the server;
+- ``server.log``: the server's output.
+
+No Prefect import here: the URL must be in the environment before Prefect reads its settings.
+"""
+
+from __future__ import annotations
+
+import atexit
+import fcntl
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from knoxel.errors import InputError, KnoxelError
+from knoxel.prefect_env import prefect_home
+
+IDLE_ENV = "KNOXEL_SERVER_IDLE_TIMEOUT"
+DEFAULT_IDLE_TIMEOUT = 1800.0  # s without a command before the background server stops itself
+START_TIMEOUT = 180.0  # s a loaded 2-core machine may need for the server's first start (migrations)
+SUPERVISOR = "knoxel.prefect_supervisor"
+
+
+class ServerError(KnoxelError):
+    """The background Prefect server could not be started."""
+
+    exit_code = 1
+
+
+@dataclass(frozen=True)
+class Files:
+    """The server's files in one Prefect home."""
+
+    home: Path
+
+    @property
+    def record(self) -> Path:
+        return self.home / "server.json"
+
+    @property
+    def lock(self) -> Path:
+        return self.home / "server.lock"
+
+    @property
+    def clients(self) -> Path:
+        return self.home / "server.clients"
+
+    @property
+    def last_use(self) -> Path:
+        return self.home / "server.last_use"
+
+    @property
+    def log(self) -> Path:
+        return self.home / "server.log"
+
+
+@dataclass(frozen=True)
+class Record:
+    pid: int
+    port: int
+    url: str
+    idle_timeout: float
+    started: float
+
+
+def idle_timeout() -> float:
+    """The idle time (s) from KNOXEL_SERVER_IDLE_TIMEOUT, else the default."""
+    raw = os.environ.get(IDLE_ENV)
+    if not raw:
+        return DEFAULT_IDLE_TIMEOUT
+    try:
+        value = float(raw)
+    except ValueError:
+        value = -1.0
+    if not value > 0:
+        raise InputError(f"{IDLE_ENV}={raw!r}: expected a positive number of seconds")
+    return value
+
+
+def read_record(files: Files) -> Record | None:
+    try:
+        return Record(**json.loads(files.record.read_text()))
+    except (FileNotFoundError, ValueError, TypeError):
+        return None
+
+
+def _write_record(files: Files, record: Record) -> None:
+    tmp = files.record.with_suffix(".tmp")
+    tmp.write_text(json.dumps(asdict(record)))
+    tmp.replace(files.record)
+
+
+@contextmanager
+def _locked(path: Path, how: int = fcntl.LOCK_EX):
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, how)
+        yield fd
+    finally:
+        os.close(fd)
+
+
+def is_supervisor(pid: int) -> bool:
+    """``pid`` is alive and is a knoxel server (not a reused pid of something else)."""
+    try:
+        cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+    except OSError:
+        return False
+    return SUPERVISOR.encode() in cmdline
+
+
+def healthy(url: str, timeout: float = 3.0) -> bool:
+    try:
+        with urllib.request.urlopen(f"{url}/health", timeout=timeout) as r:
+            return r.status == 200
+    except (OSError, ValueError):
+        return False
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _end(pid: int, grace: float = 20.0) -> None:
+    """SIGTERM, then SIGKILL after ``grace`` seconds; waits until the process is gone."""
+    if not is_supervisor(pid):
+        return
+    os.kill(pid, signal.SIGTERM)
+    deadline = time.monotonic() + grace
+    while is_supervisor(pid) and time.monotonic() < deadline:
+        _reap(pid)
+        time.sleep(0.1)
+    if is_supervisor(pid):
+        os.kill(pid, signal.SIGKILL)
+        while is_supervisor(pid):
+            _reap(pid)
+            time.sleep(0.05)
+
+
+def _reap(pid: int) -> None:
+    """Collect ``pid`` if it is our own child (a server this process started), so it is not a zombie."""
+    try:
+        os.waitpid(pid, os.WNOHANG)
+    except ChildProcessError:
+        pass
+
+
+def _start(files: Files, idle: float) -> Record:
+    port = _free_port()
+    with open(files.log, "ab") as log:
+        proc = subprocess.Popen([sys.executable, "-m", SUPERVISOR, "--home", str(files.home), "--port", str(port),
+                                 "--idle", f"{idle:g}"], stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True, env={k: v for k, v in os.environ.items() if k != "PREFECT_API_URL"})
+    record = Record(pid=proc.pid, port=port, url=f"http://127.0.0.1:{port}/api", idle_timeout=idle, started=time.time())
+    _write_record(files, record)
+    files.last_use.touch()  # the idle time counts from the start
+    deadline = time.monotonic() + START_TIMEOUT
+    while not healthy(record.url, timeout=2.0):
+        if proc.poll() is not None or time.monotonic() > deadline:
+            _end(proc.pid, grace=5.0)
+            proc.poll()
+            files.record.unlink(missing_ok=True)
+            tail = files.log.read_text(errors="replace").strip().splitlines()[-1:] or ["(no output)"]
+            raise ServerError(f"the background Prefect server did not start (see {files.log}): {tail[0]}")
+        time.sleep(0.2)
+    return record
+
+
+def ensure(home: Path | None = None, idle: float | None = None) -> Record:
+    """The running, healthy server of ``home``; started (or replaced, if dead or unhealthy) if need be."""
+    files = Files(home or prefect_home())
+    files.home.mkdir(parents=True, exist_ok=True)
+    with _locked(files.lock):
+        return _ensure_locked(files, idle)
+
+
+def _ensure_locked(files: Files, idle: float | None) -> Record:
+    record = read_record(files)
+    if record is not None and is_supervisor(record.pid) and healthy(record.url):
+        return record
+    if record is not None:
+        _end(record.pid)
+        files.record.unlink(missing_ok=True)
+    return _start(files, idle or idle_timeout())
+
+
+_held: list = []  # this process's hold on server.clients (and Prefect settings context), kept until exit
+
+
+def connect(home: Path | None = None) -> str:
+    """Point this process (and its children) at the shared server; the API URL.
+
+    With ``PREFECT_API_URL`` set, that server is used and nothing is started. Otherwise the
+    background server is found or started, and this process holds it until it exits.
+    """
+    user = os.environ.get("PREFECT_API_URL")
+    if user:
+        return user
+    files = Files(home or prefect_home())
+    files.home.mkdir(parents=True, exist_ok=True)
+    with _locked(files.lock):
+        record = _ensure_locked(files, None)
+        # Take the hold before letting go of the start lock: the server cannot withdraw between.
+        fd = os.open(files.clients, os.O_RDWR | os.O_CREAT, 0o644)
+        fcntl.flock(fd, fcntl.LOCK_SH)
+        _held.append(fd)
+        files.last_use.touch()
+    atexit.register(files.last_use.touch)  # the idle time counts from the end of the last command
+    os.environ["PREFECT_API_URL"] = record.url
+    if "prefect.settings" in sys.modules:  # Prefect read its settings at import: tell it too
+        from prefect.settings import PREFECT_API_URL, temporary_settings
+
+        context = temporary_settings({PREFECT_API_URL: record.url})
+        context.__enter__()  # for the rest of this process
+        _held.append(context)
+    return record.url
+
+
+def status(home: Path | None = None) -> tuple[Record | None, bool]:
+    """The server's record (None if none is running) and whether it answers its health check."""
+    files = Files(home or prefect_home())
+    record = read_record(files)
+    if record is None or not is_supervisor(record.pid):
+        return None, False
+    return record, healthy(record.url)
+
+
+def stop(home: Path | None = None) -> Record | None:
+    """Stop the server of ``home``; the record of the one stopped, None if none was running."""
+    files = Files(home or prefect_home())
+    if not files.home.exists():
+        return None
+    with _locked(files.lock):
+        record = read_record(files)
+        if record is None:
+            return None
+        _end(record.pid)
+        files.record.unlink(missing_ok=True)
+        return record
