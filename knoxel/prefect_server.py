@@ -149,6 +149,7 @@ def _end(pid: int, grace: float = 20.0) -> None:
     if not is_supervisor(pid):
         return
     os.kill(pid, signal.SIGTERM)
+    os.kill(pid, signal.SIGCONT)  # a hung (stopped) server must run to act on SIGTERM
     deadline = time.monotonic() + grace
     while is_supervisor(pid) and time.monotonic() < deadline:
         _reap(pid)

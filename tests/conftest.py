@@ -3,6 +3,10 @@
 Starting Prefect's temporary server costs seconds per process, and the CLI tests start many
 processes, so the session starts one real ``prefect server start`` on loopback and points
 every flow (in this process and in the CLI's subprocesses) at it with PREFECT_API_URL.
+
+A knoxel command run without PREFECT_API_URL starts knoxel's background server
+(``knoxel.prefect_server``); the session stops any that started while it ran, and a short idle
+time stops them even if the session itself is killed.
 """
 
 from __future__ import annotations
@@ -18,10 +22,26 @@ from pathlib import Path
 import pytest
 
 import knoxel.prefect_env  # noqa: F401  (before anything imports Prefect)
+from knoxel import prefect_server as background_server
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 BIN = Path(sys.executable).parent
+
+
+os.environ.setdefault(background_server.IDLE_ENV, "120")  # s: servers of killed test sessions do not linger
+
+
+@pytest.fixture(scope="session", autouse=True)
+def no_background_server_left():
+    """Stop the background server of the default home if this session started it."""
+    from knoxel.prefect_env import prefect_home
+
+    home, began = prefect_home(), time.time()
+    yield
+    record = background_server.read_record(background_server.Files(home))
+    if record is not None and record.started >= began:
+        background_server.stop(home)
 
 
 def _free_port() -> int:
