@@ -61,6 +61,7 @@ def outcome(final_scene: pd.DataFrame, final_truth: pd.DataFrame, concepts: pd.D
         "plan_length": int(len(plan)),
         "plan_cost": float(plan["cost"].sum()),
         "planner": str(plan["planner"].iloc[0]) if len(plan) else None,
+        "optimal": bool(plan["optimal"].iloc[0]) if len(plan) and "optimal" in plan else None,
         "planning_time": float(plan["planning_time"].iloc[0]) if len(plan) else 0.0,
         "executed_steps": int(len(log)),
         "replans": int(log["attempt"].max()) if len(log) else 0,

@@ -1,5 +1,7 @@
 """Goals and plans (paper section 4.10)."""
 
+from typing import Optional
+
 from pandera.typing import Series
 
 from schemas._base import Table, col
@@ -24,3 +26,5 @@ class Plan(Table):
     cost: Series[float] = col("the action's cost (total-cost increase)", ge=0)
     planner: Series[str] = col("the unified-planning engine that found the plan")
     planning_time: Series[float] = col("planner wall time for the whole plan (s); the same on every row", ge=0)
+    # Optional: plans stored before the column existed stay readable.
+    optimal: Optional[Series[bool]] = col("the planner proved the plan optimal (cost-minimal); the same on every row")

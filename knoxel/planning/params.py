@@ -29,6 +29,14 @@ class PlanningParams(BaseModel):
         description="engine: fast-downward (LAMA-first), fast-downward-opt (A*/LM-cut), enhsp (numeric, GBFS/hadd), symk (optimal symbolic search)",
     )
     timeout: float = Field(60.0, gt=0, description="wall-clock limit of one planner call (s)")
+    optimal_budget: float = Field(
+        4.0, ge=0,
+        description="time an optimal planner gets to prove its plan optimal before the fallback planner takes over (s); 0: fallback at once",
+    )
+    fallback: PlannerName | Literal["none"] = Field(
+        "fast-downward",
+        description="satisficing planner used when an optimal planner does not finish within optimal_budget: first on a committed goal (each source given its target), then on the real goal; none: no fallback",
+    )
     diagnosis_timeout: float = Field(
         20.0, gt=0, description="limit of each one-concept re-plan run to find the concept at fault (s)"
     )

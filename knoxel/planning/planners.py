@@ -13,6 +13,12 @@ enhsp          enhsp             numeric      grounded (ENHSP mishandles numeric
 symk           symk-opt          counting     quantified (SymK supports axioms)
 ============== ================= ============ =========================================
 
+The default chain (``PlanningParams``): SymK gets ``optimal_budget`` seconds to prove a plan
+optimal; when it has not finished, LAMA (``fast-downward``) plans a committed goal of positive
+literals (``knoxel.planning.committed``), which it solves at 80 objects where the real goal's
+axioms or negated literals make it time out, and then, if that fails, the real goal. The plan
+table says which planner's plan it is and whether it is proven optimal.
+
 The returned plan is mapped back to the numeric model (dropping the counting form's trailing
 count parameters) and validated with UP's PlanValidator against ``task.problem``: the numeric
 problem with the paper's quantified goals, the one written to problem.pddl.
@@ -29,6 +35,7 @@ import unified_planning.shortcuts as ups
 from unified_planning.engines import PlanGenerationResultStatus as Status
 from unified_planning.plans import ActionInstance, SequentialPlan
 
+from knoxel.planning.committed import commit
 from knoxel.planning.domain import ACTION_KIND
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.goals import grounded
@@ -91,6 +98,10 @@ def _engine(spec: PlannerSpec, problem: ups.Problem):
 def _run(task: PlanningTask, planner: str, timeout: float, concepts: list[int] | None = None) -> Attempt:
     spec = PLANNERS[planner]
     problem, _ = task.variant(spec.numeric, spec.ground_goals, concepts)
+    return _call(task, spec, problem, timeout)
+
+
+def _call(task: PlanningTask, spec: PlannerSpec, problem: ups.Problem, timeout: float) -> Attempt:
     start = time.perf_counter()
     with warnings.catch_warnings():
         # ENHSP's declared problem kind does not cover every goal feature: UP warns, it works.
@@ -103,6 +114,20 @@ def _run(task: PlanningTask, planner: str, timeout: float, concepts: list[int] |
     if result.status in SOLVED and result.plan is not None:
         plan = _to_numeric(task, result.plan)
     return Attempt(result.status, plan, seconds, log)
+
+
+def _run_committed(task: PlanningTask, planner: str, timeout: float) -> Attempt | None:
+    """The planner on the committed goal (``committed.commit``); None where there is none."""
+    literals = commit(task.goals, task.state)
+    if literals is None:
+        return None
+    spec = PLANNERS[planner]
+    problem, po = task.variant(spec.numeric, True)
+    problem.clear_goals()
+    F = po.model.fluents
+    for rel, x, y in literals:
+        problem.add_goal(F["on-desk"](po.obj(x)) if rel == "on-desk" else F[rel](po.obj(x), po.obj(y)))
+    return _call(task, spec, problem, timeout)
 
 
 def _to_numeric(task: PlanningTask, plan: SequentialPlan) -> SequentialPlan:
@@ -143,14 +168,26 @@ def _culprits(task: PlanningTask, planner: str, timeout: float) -> tuple[list[in
     return ids, f"no concept's goal alone was proven unplannable (undecided within {timeout:g} s: concept(s) {undecided})"
 
 
+def _valid(task: PlanningTask, plan: SequentialPlan) -> tuple[bool, str]:
+    with ups.PlanValidator(problem_kind=task.problem.kind, plan_kind=plan.kind) as validator:
+        check = validator.validate(task.problem, plan)
+    return check.status.name == "VALID", str(check.reason)
+
+
 def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFrame:
     """A validated plan for the task as a ``schemas.planning.Plan`` table.
 
-    ``params`` (default: the task's) selects the planner and its time limits; the action costs
-    are the task's. Raises ``PlanningError`` naming the concept(s) at fault when a goal is false in every
-    state (a source with no possible target), when the planner fails, times out or proves the
-    goal unsolvable (the culprits are found by re-planning each concept's goal alone), or
-    when a returned plan does not validate.
+    ``params`` (default: the task's) selects the planner, its fallback and their time limits;
+    the action costs are the task's. An optimal planner gets ``optimal_budget`` seconds (at
+    most ``timeout``); if it has not finished by then, the fallback planner plans, first a
+    committed goal (``knoxel.planning.committed``), then, if that fails, the real goal, each
+    within ``timeout``. The table's ``planner`` column names the planner whose plan it is and
+    ``optimal`` says whether that plan is proven optimal.
+
+    Raises ``PlanningError`` naming the concept(s) at fault when a goal is false in every
+    state (a source with no possible target), when every planner failed, timed out or
+    proved the goal unsolvable (the culprits are those proven unplannable alone), or when a
+    returned plan does not validate.
     """
     params = params or task.params
     planner = params.planner
@@ -164,21 +201,44 @@ def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFr
     if false:
         raise PlanningError(false, "no object satisfies the target properties for every source object: the goal is false in every state")
 
-    attempt = _run(task, planner, params.timeout)
-    if attempt.plan is None:
-        culprits, why = _culprits(task, planner, params.diagnosis_timeout)
-        raise PlanningError(culprits, f"{_reason(attempt.status, planner, params.timeout)}; {why}")
+    spec = PLANNERS[planner]
+    fallback = params.fallback if params.fallback not in ("none", planner) and spec.optimal else None
+    budget = min(params.optimal_budget, params.timeout) if fallback else params.timeout
+    failures: list[str] = []
+    if budget > 0:
+        attempt = _run(task, planner, budget)
+        if attempt.plan is not None:
+            ok, reason = _valid(task, attempt.plan)
+            if not ok:
+                raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {reason}")
+            return plan_table(task, attempt.plan, planner, attempt.seconds, optimal=spec.optimal)
+        failures.append(_reason(attempt.status, planner, budget))
+        if attempt.status in UNSOLVABLE:
+            fallback = None  # a proof: no other planner will find a plan
+    else:
+        failures.append(f"{planner} not run (optimal_budget 0)")
+    if fallback:
+        spent = 0.0
+        for run, what in ((_run_committed, "on the committed goal"), (_run, "")):
+            attempt = run(task, fallback, params.timeout)
+            if attempt is None:
+                continue
+            spent += attempt.seconds
+            if attempt.plan is not None:
+                ok, reason = _valid(task, attempt.plan)
+                if ok:
+                    return plan_table(task, attempt.plan, fallback, spent, optimal=False)
+                failures.append(f"{fallback} {what} returned a plan that does not validate: {reason}".replace("  ", " "))
+            else:
+                failures.append(f"{_reason(attempt.status, fallback, params.timeout)} {what}".strip())
+    culprits, why = _culprits(task, fallback or planner, params.diagnosis_timeout)
+    raise PlanningError(culprits, f"{'; '.join(failures)}; {why}")
 
-    with ups.PlanValidator(problem_kind=task.problem.kind, plan_kind=attempt.plan.kind) as validator:
-        check = validator.validate(task.problem, attempt.plan)
-    if not check.status.name == "VALID":
-        raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {check.reason}")
-    return plan_table(task, attempt.plan, planner, attempt.seconds)
 
-
-def plan_table(task: PlanningTask, plan: SequentialPlan, planner: str, seconds: float) -> pd.DataFrame:
+def plan_table(task: PlanningTask, plan: SequentialPlan, planner: str, seconds: float, optimal: bool) -> pd.DataFrame:
     costs = task.params.costs.model_dump()
     rows = [dict(step=i, action=ai.action.name, arguments=[str(p.object().name) for p in ai.actual_parameters],
-                 cost=float(costs[ACTION_KIND[ai.action.name]]), planner=planner, planning_time=float(seconds))
+                 cost=float(costs[ACTION_KIND[ai.action.name]]), planner=planner, planning_time=float(seconds),
+                 optimal=bool(optimal))
             for i, ai in enumerate(plan.actions)]
-    return pd.DataFrame(rows, columns=["step", "action", "arguments", "cost", "planner", "planning_time"])
+    return pd.DataFrame(rows, columns=["step", "action", "arguments", "cost", "planner", "planning_time", "optimal"])

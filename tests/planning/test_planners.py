@@ -11,7 +11,7 @@ from knoxel.planning.params import PlanningParams
 from knoxel.planning.planners import solve
 from knoxel.planning.task import build_task
 from schemas.planning import Plan
-from tests.planning.scenes import (BLUE, EXP1_CONCEPTS, GREEN, RED, TWO_DESKS, block, concepts, desk_origins,
+from tests.planning.scenes import (BLUE, EXP1_CONCEPTS, GREEN, RED, TWO_DESKS, block, concepts, desk_origins, pallet,
                                    replay, reproduction_scene, scenario, scene_of)
 
 
@@ -41,12 +41,14 @@ def test_fast_downward_and_enhsp_solve_both_paper_scenes(planner, exp1_task, exp
 
 @pytest.fixture(scope="module")
 def default_plans(exp1_task, exp2_task):
-    default = PlanningParams()
+    # the default planner with time enough to finish on any machine: no fallback by speed
+    default = PlanningParams(optimal_budget=120, timeout=120)
     return solve(exp1_task, default), solve(exp2_task, default)
 
 
 def test_default_planner_is_optimal_on_both_paper_scenes(default_plans, exp1_task, exp2_task):
     p1, p2 = default_plans
+    assert set(p1.planner) == set(p2.planner) == {"symk"} and p1.optimal.all() and p2.optimal.all()
     opt = PlanningParams(planner="fast-downward-opt", timeout=90)
     assert p1.cost.sum() == solve(exp1_task, opt).cost.sum() == 26
     assert p2.cost.sum() == solve(exp2_task, opt).cost.sum() == 136
@@ -81,9 +83,54 @@ def test_jointly_unsolvable_concepts_are_named_together():
 
 
 def test_timeout_raises_planning_error(exp2_task):
+    # 1 ms: no planner process even starts in that time, on any machine; the diagnosis is
+    # undecided for each concept alone, so both are named
     with pytest.raises(PlanningError, match="timed out") as err:
-        solve(exp2_task, PlanningParams(planner="fast-downward-opt", timeout=0.3, diagnosis_timeout=0.3))
+        solve(exp2_task, PlanningParams(planner="fast-downward-opt", timeout=0.001, diagnosis_timeout=0.001,
+                                        fallback="none"))
+    assert err.value.concepts == [0, 1] and "undecided" in err.value.message
+
+
+def test_every_planner_of_the_chain_timing_out_is_one_error(exp2_task):
+    with pytest.raises(PlanningError) as err:
+        solve(exp2_task, PlanningParams(timeout=0.001, diagnosis_timeout=0.001))
+    msg = err.value.message
+    assert "symk timed out after 0.001 s" in msg and "fast-downward timed out after 0.001 s on the committed goal" in msg
     assert err.value.concepts == [0, 1]
+
+
+def _sorted_into_pallets(task, plan):
+    """Each pallet full, of the right shape only, by replaying the plan (not by the planner's validator)."""
+    facts = replay(plan, set(task.state.relations))
+    things = {t.name: t for t in task.state.things}
+    for pallet, shape in (("bright_pallet", "cube"), ("dark_pallet", "cylinder")):
+        p = next(t for t in task.state.things if t.properties.get("instance_of") == pallet)
+        inside = [x for r, x, y in facts if r == "in" and y == p.name]
+        assert len(inside) == p.capacity and all(things[x].properties["shape"] == shape for x in inside), (pallet, inside)
+
+
+def test_optimal_planner_out_of_budget_falls_back_to_a_validated_plan_not_marked_optimal(exp2_task):
+    # budget 0: the optimal planner cannot finish within it, whatever the machine
+    plan = Plan.validate(solve(exp2_task, PlanningParams(optimal_budget=0, timeout=120)))
+    assert set(plan.planner) == {"fast-downward"} and not plan.optimal.any()
+    _exp2_final(exp2_task, plan)
+    assert plan.cost.sum() >= 136  # the optimum of this scene (test above)
+
+
+def test_fallback_plans_a_scene_with_many_objects_over_four_desks():
+    # 12 cubes and 12 cylinders over four desks, two pallets of 6 on the first: formula 4
+    rows = [block(f"{('cube', 'cylinder')[i % 2]}_{i}", f"desk{i % 4 + 1}", 2.5 * (i % 4) - 0.45 + 0.09 * (i // 4), 0.28,
+                  RED, shape=("cube", "cylinder")[i % 2]) for i in range(24)]
+    rows += [pallet("bright_pallet_a", "desk1", -0.3, 0.0, (0.92, 0.92, 0.88), 6, "bright_pallet"),
+             pallet("dark_pallet_b", "desk1", 0.3, 0.0, (0.15, 0.15, 0.18), 6, "dark_pallet")]
+    origins = {f"desk{k + 1}": (2.5 * k, 0.0) for k in range(4)}
+    rows_c = (({"shape": "cube"}, {"instance_of": "bright_pallet"}, "in"),
+              ({"shape": "cylinder"}, {"instance_of": "dark_pallet"}, "in"))
+    task = build_task(scene_of(rows), concepts(*rows_c), "desk1", desk_origins=origins)
+    assert list(task.goals_table.formula) == ["F4", "F4"]
+    plan = Plan.validate(solve(task, PlanningParams(optimal_budget=0, timeout=120)))
+    assert not plan.optimal.any()
+    _sorted_into_pallets(task, plan)
 
 
 def _reds(n_per_desk: int):
