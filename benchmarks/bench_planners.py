@@ -1,6 +1,13 @@
 """Planning time and plan cost per planner: the paper's scenes and generated sorting problems.
 
     python benchmarks/bench_planners.py [--timeout 30] [--planners symk,fast-downward,...]
+    python benchmarks/bench_planners.py --scaling [--objects 10,20,40,80] [--desks 2,4,8]
+
+``--scaling``: the default planning chain (``PlanningParams()``: SymK within its optimal budget,
+else LAMA) on every objects x desks scene, wall time including validation beside the target
+(a validated plan within 10 s at 80 objects and 8 desks), the planner whose plan it is, whether
+it is proven optimal, and its cost against the best plan known for the scene: the cheapest of
+the default's and of each single planner given ``--timeout`` seconds.
 
 Generated problems: N objects (half cubes, half cylinders, random colours) spread over D desks,
 a bright and a dark pallet of capacity N/4 each on the first desk, the concepts of experiment 2
@@ -90,7 +97,7 @@ def run(label: str, scene, robot, origins, cs, planners, timeout: float, echo: b
     task = build_task(scene, cs, robot, desk_origins=origins)
     out = []
     for planner in planners:
-        params = PlanningParams(planner=planner, timeout=timeout, diagnosis_timeout=0.5)
+        params = PlanningParams(planner=planner, timeout=timeout, diagnosis_timeout=0.5, fallback="none")
         start = time.perf_counter()
         try:
             plan = solve(task, params)
@@ -105,12 +112,63 @@ def run(label: str, scene, robot, origins, cs, planners, timeout: float, echo: b
     return out
 
 
+TARGET_SECONDS = 10.0  # a validated plan at 80 objects and 8 desks (issue 13)
+SCALING_HEADERS = ["objects", "desks", "default chain wall (s)", "planner", "proven optimal", "cost", "best known",
+                   "gap", "target"]
+
+
+def _cost(task, params) -> tuple[float | None, float, pd.DataFrame | None]:
+    start = time.perf_counter()
+    try:
+        plan = solve(task, params)
+    except PlanningError:
+        return None, time.perf_counter() - start, None
+    return float(plan.cost.sum()), time.perf_counter() - start, plan
+
+
+def scaling(objects: list[int], desks: list[int], timeout: float, echo: bool = True) -> list[dict]:
+    """One row per scene: the default chain against the best plan any planner found."""
+    out = []
+    for n in objects:
+        for d in desks:
+            scene, robot, origins, cs = sorting_scene(n, d)
+            task = build_task(scene, cs, robot, desk_origins=origins)
+            cost, wall, plan = _cost(task, PlanningParams())
+            known = {"default": cost}
+            for planner in PLANNERS:
+                known[planner] = _cost(task, PlanningParams(planner=planner, timeout=timeout, fallback="none",
+                                                            diagnosis_timeout=0.001))[0]
+            found = {k: v for k, v in known.items() if v is not None}
+            best = min(found.values()) if found else None
+            by = ",".join(k for k, v in found.items() if v == best)
+            gap = "-" if cost is None or not best else f"{100 * (cost - best) / best:.0f}%"
+            target = "-" if (n, d) != (80, 8) else ("met" if cost is not None and wall <= TARGET_SECONDS else "MISSED") + \
+                f" (<= {TARGET_SECONDS:g} s)"
+            row = dict(objects=n, desks=d, wall=f"{wall:.1f}", planner=plan.planner.iloc[0] if plan is not None else "failed",
+                       optimal=str(bool(plan.optimal.iloc[0])) if plan is not None else "-",
+                       cost=f"{cost:g}" if cost is not None else "-", best=f"{best:g} ({by})" if best else "-",
+                       gap=gap, target=target)
+            if echo:
+                print(" | ".join(str(v) for v in row.values()), flush=True)
+            out.append(row)
+    return out
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--timeout", type=float, default=30.0, help="wall-clock limit per planner run (s)")
     ap.add_argument("--planners", default=",".join(PLANNERS))
     ap.add_argument("--sizes", default="20x2,40x4,80x8", help="objects x desks, comma-separated")
+    ap.add_argument("--scaling", action="store_true", help="the default chain on objects x desks scenes")
+    ap.add_argument("--objects", default="10,20,40,80")
+    ap.add_argument("--desks", default="2,4,8")
     args = ap.parse_args(argv)
+    if args.scaling:
+        print(" | ".join(SCALING_HEADERS))
+        rows = scaling([int(v) for v in args.objects.split(",")], [int(v) for v in args.desks.split(",")], args.timeout)
+        print()
+        print_table(SCALING_HEADERS, [list(r.values()) for r in rows])
+        return
     planners = args.planners.split(",")
     rows = []
     print(" | ".join(HEADERS))

@@ -11,7 +11,11 @@
 * The simulator: realtime factor of the demonstrations and against bare ``stepSimulation``
   (``bench_simulation.py``).
 * The projection search, pruned against exhaustive (``bench_projection_search.py``, small sizes).
-* The planners against each other on the paper's scenes (``bench_planners.py``).
+* The planners against each other on the paper's scenes (``bench_planners.py``), and the
+  default planning chain on 10-80 objects over 2-8 desks with the cost gap to the best known
+  plan (``bench_planners.py --scaling``).
+* A warm ``knoxel run`` on the shared background Prefect server beside a bare
+  ``python -c "import prefect"`` measured in the same run (``bench_warm.py``).
 
 Every number is one run (no repetitions): the point is the orders of magnitude.
 """
@@ -31,7 +35,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks import bench_planners, bench_projection_search, bench_simulation  # noqa: E402
+from benchmarks import bench_planners, bench_projection_search, bench_simulation, bench_warm  # noqa: E402
 from benchmarks._table import print_table  # noqa: E402
 
 SCENARIOS = ("experiment1", "experiment2")
@@ -160,6 +164,19 @@ def planner_rows(timeout: float) -> list[list[str]]:
     return rows
 
 
+def scaling_rows(timeout: float) -> list[list[str]]:
+    out = []
+    for r in bench_planners.scaling([10, 20, 40, 80], [2, 4, 8], timeout, echo=False):
+        out.append(["planning chain (default)", f"{r['objects']} objects, {r['desks']} desks", "-", "-",
+                     f"{r['wall']} s wall incl. validation, {r['planner']}, proven optimal {r['optimal']}, cost {r['cost']}, "
+                     f"best known {r['best']}, gap {r['gap']}" + (f"; target {r['target']}" if r["target"] != "-" else "")])
+    return out
+
+
+def warm_rows() -> list[list[str]]:
+    return [[b, c, v, "-", u] for b, c, v, u in bench_warm.rows(bench_warm.measure())]
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data-root", type=Path, default=None, help="where the fresh data dirs go (default: a temp dir)")
@@ -179,6 +196,10 @@ def main(argv=None) -> None:
     rows += search_rows(args.search_sizes, args.search_budget)
     print("  planners ...", file=sys.stderr, flush=True)
     rows += planner_rows(args.planner_timeout)
+    print("  planning chain, 10-80 objects ...", file=sys.stderr, flush=True)
+    rows += scaling_rows(min(args.planner_timeout, 10.0))
+    print("  warm run on the shared server ...", file=sys.stderr, flush=True)
+    rows += warm_rows()
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)

@@ -112,7 +112,8 @@ def summary(store: Store, trace, expect=None) -> View:
     result = store.load(trace.refs["outcome"]) if "outcome" in trace.refs else {}
     lines = []
     if result:
-        lines.append(f"plan: {result.get('plan_length')} steps, cost {result.get('plan_cost'):g} ({result.get('planner')}), "
+        lines.append(f"plan: {result.get('plan_length')} steps, cost {result.get('plan_cost'):g} ({result.get('planner')}"
+                     f"{', proven optimal' if result.get('optimal') else ', not proven optimal' if result.get('optimal') is False else ''}), "
                      f"{result.get('replans')} replans;  goal satisfied: perceived {result.get('goal_satisfied')}, "
                      f"true {result.get('goal_satisfied_truth')};  relations {result.get('relations')}")
     if expect is not None:

@@ -1,0 +1,94 @@
+"""A warm `knoxel run` against the shared background Prefect server, beside a bare `import prefect`.
+
+    python benchmarks/bench_warm.py [--scenario experiment1] [--repeat 3]
+
+In a fresh Prefect home and data dir (temporary; the user's PREFECT_API_URL is ignored here,
+since the point is knoxel's own server): the bare baseline ``python -c "import prefect"``, the
+first ``knoxel run`` (it starts the server), then warm reruns with nothing changed (every
+stage Cached) and one stage alone with a changed parameter. Each figure is the median of
+``--repeat`` runs, all measured in this one run of the benchmark. Targets (issue 13): warm run
+<= 3x the bare import; one stage <= that plus the stage's own time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = ROOT / ".venv" / "bin"
+TARGET_RATIO = 3.0
+
+
+def _timed(cmd: list[str], env: dict) -> float:
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
+    return wall
+
+
+def _stage_seconds(data: Path, stage: str) -> float:
+    record = json.loads(sorted((data / "runs").glob("*.json"))[-1].read_text())
+    return next(float(s.get("seconds") or 0.0) for s in record["stages"] if s["stage"] == stage)
+
+
+def measure(scenario: str = "experiment1", repeat: int = 3) -> dict:
+    tmp = Path(tempfile.mkdtemp(prefix="knoxel-warm-"))
+    env = {k: v for k, v in os.environ.items() if k != "PREFECT_API_URL"}
+    env["PREFECT_HOME"] = str(tmp / "prefect")
+    sc, data = str(ROOT / "scenarios" / f"{scenario}.yaml"), str(tmp / "data")
+    knoxel = [str(BIN / "knoxel")]
+    try:
+        bare = statistics.median(_timed([str(BIN / "python"), "-c", "import prefect"], env) for _ in range(repeat))
+        first = _timed([*knoxel, "run", sc, "--data", data], env)
+        warm = statistics.median(_timed([*knoxel, "run", sc, "--data", data], env) for _ in range(repeat))
+        stage_walls, stage_own = [], []
+        for i in range(repeat):  # a new value each time, so the stage really runs
+            stage_walls.append(_timed([*knoxel, "stage", "concepts", sc, "--data", data,
+                                       "--set", f"learn.place_decimals={4 + i}"], env))
+            stage_own.append(_stage_seconds(Path(data), "concepts"))
+        bare_again = statistics.median(_timed([str(BIN / "python"), "-c", "import prefect"], env) for _ in range(repeat))
+    finally:
+        subprocess.run([*knoxel, "server", "stop"], cwd=ROOT, env=env, capture_output=True)
+    bare = min(bare, bare_again)  # the quieter of the two baselines, measured before and after
+    stage_wall = statistics.median(stage_walls)
+    own = statistics.median(stage_own)
+    return dict(bare=bare, first=first, warm=warm, ratio=warm / bare, stage_wall=stage_wall, stage_own=own,
+                stage_ratio=(stage_wall - own) / bare, load=os.getloadavg()[0])
+
+
+def rows(m: dict, scenario: str = "experiment1") -> list[list[str]]:
+    return [
+        ["warm run (shared server)", "bare `python -c \"import prefect\"`", f"{m['bare']:.2f}", "s wall, the baseline (same run)"],
+        ["warm run (shared server)", f"first `knoxel run {scenario}` (starts the server)", f"{m['first']:.1f}", "s wall, cold data dir"],
+        ["warm run (shared server)", f"`knoxel run {scenario}`, nothing changed",
+         f"{m['warm']:.2f} = {m['ratio']:.1f}x bare", f"target <= {TARGET_RATIO:g}x bare import"],
+        ["warm run (shared server)", "`knoxel stage concepts`, a parameter changed",
+         f"{m['stage_wall']:.2f} (stage {m['stage_own']:.2f}) = {m['stage_ratio']:.1f}x bare + stage",
+         f"target <= {TARGET_RATIO:g}x bare + the stage's own time"],
+        ["warm run (shared server)", "1-min load average at the end", f"{m['load']:.1f}", "on nproc cores"],
+    ]
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="experiment1")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    from benchmarks._table import print_table
+
+    print_table(["benchmark", "case", "figure", "unit / target"], rows(measure(args.scenario, args.repeat), args.scenario))
+
+
+if __name__ == "__main__":
+    main()
