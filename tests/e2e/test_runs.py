@@ -36,6 +36,9 @@ def test_run_passes_by_the_judging_rule(runs, name):
         assert {"source", "target", "relation", "formula"} <= set(c) and c["formula"] in ("F3", "F4")
     for key in ("goal_satisfied", "goal_satisfied_truth", "relations", "plan_length", "plan_cost", "planner"):
         assert key in outcome
+    plan = json.loads(knoxel_cli("show", "plan", "--data", data, "--json").stdout)
+    # which planner made the plan and whether it is proven optimal: the plan's own record
+    assert outcome["planner"] == plan[0]["planner"] and outcome["optimal"] is plan[0]["optimal"]
     verdict = judge(concepts, outcome, load_scenario(SCENARIOS / f"{name}.yaml").reproduction.expect)
     assert verdict["passed"], (verdict, concepts, outcome)
 
