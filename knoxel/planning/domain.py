@@ -293,25 +293,66 @@ def relevant_actions(model: WorldModel, goal_relations: Iterable[str], initial_r
     return [a for a in model.actions if a not in drop]
 
 
+# The name the domain file defines and every problem file names: one domain for all scenarios.
+DOMAIN_NAME = "knoxel"
+
+# PDDL 2.1 planners (Metric-FF, the paper's planner) know the requirement names of PDDL 2.1,
+# not PDDL 3.1's: numeric fluents are `:fluents`. `:action-costs` (3.1) is kept although
+# `total-cost` under `:fluents` is plain 2.1: PDDL 3.1 parsers (the `pddl` package) refuse a
+# `total-cost` function without it, and Metric-FF 2.1 lists it among the requirements it
+# supports. Every goal this project writes is formula 3 or 4 (forall, exists, imply), whatever
+# the actions need, so the domain declares those too: it is written once for every problem.
+PDDL21_NAMES = {":numeric-fluents": ":fluents"}
+GOAL_REQUIREMENTS = (":disjunctive-preconditions", ":existential-preconditions", ":universal-preconditions")
+PDDL21_REQUIREMENTS = (  # the order and names of Fox & Long (2003), PDDL 2.1's requirement list
+    ":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
+    ":existential-preconditions", ":universal-preconditions", ":quantified-preconditions",
+    ":conditional-effects", ":fluents", ":adl", ":durative-actions", ":duration-inequalities",
+    ":continuous-effects",
+)
+KEPT_REQUIREMENTS = (":action-costs",)
+_REQUIREMENTS = re.compile(r"\(:requirements([^)]*)\)")
+
+
+def pddl21_requirements(names: Iterable[str]) -> list[str]:
+    """unified-planning's requirement names as PDDL 2.1 names, plus the goals', in 2.1's order.
+
+    A name with no PDDL 2.1 equivalent (other than ``:action-costs``) is a ValueError: the file
+    would then use a feature a 2.1 planner cannot read, which must not pass silently.
+    """
+    out = set(GOAL_REQUIREMENTS)
+    for n in names:
+        n = PDDL21_NAMES.get(n, n)
+        if n not in PDDL21_REQUIREMENTS + KEPT_REQUIREMENTS:
+            raise ValueError(f"PDDL requirement {n} has no PDDL 2.1 name")
+        out.add(n)
+    return [n for n in PDDL21_REQUIREMENTS + KEPT_REQUIREMENTS if n in out]
+
+
 def write_pddl(problem: ups.Problem):
     """The (domain, problem) PDDL texts of a problem, and the writer (for its name mapping).
 
-    unified-planning's PDDLWriter writes both; the one addition here is that the problem
-    repeats the domain's ``(:requirements ...)`` (allowed by the PDDL grammar), so that a
-    parser reading the problem alone (the ``pddl`` package) knows that ``imply``, ``exists``
-    and ``forall`` are in use.
+    unified-planning's PDDLWriter writes both; then the domain is named ``DOMAIN_NAME`` and
+    the problem's ``(:domain ...)`` names it (the writer would name it after the problem, so a
+    problem written for one scenario would not name the stored domain), and the requirements
+    are the PDDL 2.1 names (``pddl21_requirements``), declared in the domain only: the problem
+    grammar of Metric-FF has no ``(:requirements ...)``, and by PDDL a problem's requirements
+    are its domain's.
     """
     from unified_planning.io import PDDLWriter
 
     writer = PDDLWriter(problem)
     domain, text = writer.get_domain(), writer.get_problem()
-    req = re.search(r"\(:requirements[^)]*\)", domain)
-    dom = re.search(r"\(:domain [^)]*\)\n", text)
-    if req and dom:
-        text = text[: dom.end()] + " " + req.group(0) + "\n" + text[dom.end():]
+    req = _REQUIREMENTS.search(domain)
+    names = pddl21_requirements(req.group(1).split() if req else [])
+    domain = _REQUIREMENTS.sub(lambda _: f"(:requirements {' '.join(names)})", domain, count=1)
+    domain = re.sub(r"\(define \(domain [^)\s]+\)", f"(define (domain {DOMAIN_NAME})", domain, count=1)
+    text = _REQUIREMENTS.sub("", text, count=1)
+    text = re.sub(r"\(:domain [^)\s]+\)", f"(:domain {DOMAIN_NAME})", text, count=1)
+    text = re.sub(r"\n[ \t]*\n", "\n", text)
     return domain, text, writer
 
 
 def domain_pddl(costs: ActionCosts | None = None) -> str:
-    """The numeric domain alone (requirements as for a problem without goals)."""
-    return write_pddl(new_problem(build_model(costs), "knoxel"))[0]
+    """The numeric domain alone, as ``domain.pddl`` holds it for every problem of the project."""
+    return write_pddl(new_problem(build_model(costs), DOMAIN_NAME))[0]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from pddl.logic.base import And, ExistsCondition, ForallCondition, Imply
 from pddl.logic.functions import EqualTo as FunctionEqualTo
 
@@ -84,3 +86,123 @@ def test_goals_table_follows_the_schema(exp1_task, exp2_task):
 
     for task in (exp1_task, exp2_task):
         Goals.validate(task.goals_table)
+
+
+# --- PDDL that other planners read (Metric-FF, the paper's planner, and other PDDL 2.1 planners) ---
+
+# PDDL 2.1's requirement names (Fox & Long 2003, section 2 and appendix), written out here so the
+# check does not lean on the writer's own list.
+PDDL21 = {":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
+          ":existential-preconditions", ":universal-preconditions", ":quantified-preconditions",
+          ":conditional-effects", ":fluents", ":adl", ":durative-actions", ":duration-inequalities",
+          ":continuous-effects"}
+# The requirements Metric-FF 2.1 supports (its scan-ops_pddl.y, `supported()`; it stops at any other,
+# e.g. :numeric-fluents). :action-costs is among them, and PDDL 3.1 parsers need it for total-cost.
+METRIC_FF_REQUIREMENTS = {":strips", ":negation", ":equality", ":typing", ":conditional-effects",
+                          ":negative-preconditions", ":disjunctive-preconditions", ":existential-preconditions",
+                          ":universal-preconditions", ":quantified-preconditions", ":adl", ":fluents",
+                          ":action-costs"}
+# The sections Metric-FF's problem grammar (scan-fct_pddl.y: problem_defs) accepts; it has no
+# (:requirements ...) in a problem, and it stops unless (:domain X) is the domain file's name.
+METRIC_FF_PROBLEM_SECTIONS = {":domain", ":objects", ":init", ":goal", ":metric"}
+
+
+def _requirements(text):
+    import re
+
+    m = re.search(r"\(:requirements([^)]*)\)", text)
+    return set(m.group(1).split()) if m else set()
+
+
+def _sections(text):
+    """The top-level sections of a problem file: `(:name` one level inside `(define`."""
+    depth, out, i = 0, [], 0
+    while i < len(text):
+        ch = text[i]
+        if ch == "(":
+            depth += 1
+            if depth == 2 and text[i + 1] == ":":
+                out.append(text[i + 1:].split(None, 1)[0].rstrip(")"))
+        elif ch == ")":
+            depth -= 1
+        i += 1
+    return out
+
+
+def _features(domain_text, problem_text):
+    """The PDDL 2.1 requirements the two texts use, read off the text itself."""
+    both = domain_text + problem_text
+    need = {":strips"}
+    if " - " in both:
+        need.add(":typing")
+    if "(:functions" in domain_text or "(increase " in both:
+        need.add(":fluents")
+    if "(forall " in problem_text:
+        need.add(":universal-preconditions")
+    if "(exists " in problem_text:
+        need.add(":existential-preconditions")
+    if "(imply " in problem_text or "(or " in both:
+        need.add(":disjunctive-preconditions")
+    return need
+
+
+@pytest.mark.parametrize("which", ["exp1_task", "exp2_task"])
+def test_stored_files_use_pddl21_requirement_names_and_name_one_domain(which, request):
+    import re
+
+    task = request.getfixturevalue(which)
+    stored_domain = domain_pddl(task.params.costs)  # what stage `domain` writes to domain.pddl
+    declared = _requirements(stored_domain)
+    assert declared - {":action-costs"} <= PDDL21, declared - PDDL21
+    assert declared <= METRIC_FF_REQUIREMENTS, declared - METRIC_FF_REQUIREMENTS
+    assert ":fluents" in declared and ":numeric-fluents" not in declared
+    assert _features(stored_domain, task.problem_pddl) <= declared
+    # the problem names the domain the domain file defines, and only has sections Metric-FF reads
+    (defined,) = re.findall(r"\(define \(domain ([^)\s]+)\)", stored_domain)
+    (named,) = re.findall(r"\(:domain ([^)\s]+)\)", task.problem_pddl)
+    assert named == defined
+    assert set(_sections(task.problem_pddl)) <= METRIC_FF_PROBLEM_SECTIONS, _sections(task.problem_pddl)
+    # the domain the problem stage writes with its problem is the stored one
+    assert task.domain_pddl == stored_domain
+
+
+def test_the_pddl_package_reads_the_stored_domain_with_the_problem(exp2_task, tmp_path):
+    domain, problem = parse(domain_pddl(exp2_task.params.costs), exp2_task.problem_pddl, tmp_path)
+    assert problem.domain_name == domain.name == "knoxel"
+    assert {str(r) for r in domain.requirements} >= {":fluents", ":universal-preconditions"}
+
+
+def test_unified_planning_reads_and_plans_the_stored_files(exp1_task, exp2_task, tmp_path):
+    """unified-planning's own PDDL reader on the files as stored; ENHSP plans experiment 1 from
+    them (after UP's quantifier removal), and the project's plan of experiment 2 is valid
+    against what the reader made of its files."""
+    import unified_planning.shortcuts as ups
+    from unified_planning.engines import CompilationKind, ValidationResultStatus
+    from unified_planning.io import PDDLReader
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    from knoxel.planning.planners import solve
+
+    def read(task, name):
+        (tmp_path / f"{name}-domain.pddl").write_text(domain_pddl(task.params.costs))
+        (tmp_path / f"{name}-problem.pddl").write_text(task.problem_pddl)
+        return PDDLReader().parse_problem(str(tmp_path / f"{name}-domain.pddl"), str(tmp_path / f"{name}-problem.pddl"))
+
+    p1 = read(exp1_task, "e1")
+    with ups.Compiler(problem_kind=p1.kind, compilation_kind=CompilationKind.QUANTIFIERS_REMOVING) as qr:
+        compiled = qr.compile(p1, CompilationKind.QUANTIFIERS_REMOVING)
+    with ups.OneshotPlanner(name="enhsp") as planner:
+        result = planner.solve(compiled.problem, timeout=120)
+    assert result.plan is not None, result.status
+    plan = result.plan.replace_action_instances(compiled.map_back_action_instance)
+    with ups.PlanValidator(problem_kind=p1.kind) as validator:
+        assert validator.validate(p1, plan).status == ValidationResultStatus.VALID
+
+    p2 = read(exp2_task, "e2")
+    ours = solve(exp2_task)
+    actions = []
+    for r in ours.itertuples():
+        action = p2.action(r.action)
+        actions.append(ActionInstance(action, [p2.object(a) for a in r.arguments]))
+    with ups.PlanValidator(problem_kind=p2.kind) as validator:
+        assert validator.validate(p2, SequentialPlan(actions)).status == ValidationResultStatus.VALID
