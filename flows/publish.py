@@ -164,3 +164,68 @@ def publish_run(trace) -> dict[str, Any]:
         pub.failed["*"] = f"{type(e).__name__}: {e}"
         log.warning("knoxel: could not publish the run's Prefect artifacts: %s: %s", type(e).__name__, e)
     return {"created": pub.created, "failed": pub.failed}
+
+
+# ------------------------------------------------------------------------------------ sweeps
+def sweep_markdown(data: dict[str, Any], data_dir: str) -> str:
+    """A sweep in markdown (the numbers of ``knoxel.sweep_history.numbers``): pass rates per
+    scenario, family and seed, the failed runs with stage and reason, and what changed."""
+    from knoxel.sweep_history import change_lines, rate_text
+
+    verdict = ""
+    if "min_pass" in data:
+        verdict = (f" — **{'meets' if data['meets_min_pass'] else 'BELOW'} --min-pass {data['min_pass']:g}**")
+    out = [f"# knoxel sweep: {rate_text(data['passed'], data['runs'])} runs passed{verdict}", "",
+           f"data dir `{data_dir}`, sweep version `{data['version']}` ({data['created']})", "",
+           "## Pass rate per scenario", "", "| scenario | family | passed | runs | pass rate |",
+           "| --- | --- | ---: | ---: | ---: |"]
+    out += [f"| {r['scenario']} | {r['family'] or '-'} | {r['passed']} | {r['runs']} | {100 * r['pass_rate']:.0f} % |"
+            for r in data["scenarios"]]
+    if data["families"]:
+        out += ["", "## Pass rate per family", "", "| family | passed | runs | pass rate |", "| --- | ---: | ---: | ---: |"]
+        out += [f"| {r['family'] or '(none)'} | {r['passed']} | {r['runs']} | {100 * r['pass_rate']:.0f} % |"
+                for r in data["families"]]
+    out += ["", "## Pass rate per seed", "", "| seed | passed | runs |", "| ---: | ---: | ---: |"]
+    out += [f"| {r['seed']} | {r['passed']} | {r['runs']} |" for r in data["seeds"]]
+    out += ["", "## Failed runs", ""]
+    out += ([f"- {f['scenario']} seed {f['seed']}: stage **{f['stage']}**: {_md_cell(f['reason'])} (`{f['data_dir']}`)"
+             for f in data["failed"]] or ["none"])
+    out += ["", "## Since the sweep before", ""] + [f"- {line}" for line in change_lines(data["changes"])]
+    return "\n".join(out) + "\n"
+
+
+def sweep_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per run for Prefect's table artifact: verdict, where and why it failed."""
+    from knoxel.sweep_history import failure
+
+    rows = []
+    for r in data["rows"]:
+        why = failure(r)
+        rows.append({"scenario": r["scenario"], "family": r.get("family") or "", "seed": r["seed"],
+                     "verdict": "PASS" if why is None else ("ERROR" if r["error"] else "FAIL"),
+                     "stage": why[0] if why else "", "reason": why[1] if why else "",
+                     "formulas": r["formulas"], "plan_cost": r["plan_cost"], "seconds": r["seconds"],
+                     "data_dir": r["data_dir"]})
+    return rows
+
+
+def publish_sweep(store) -> dict[str, Any]:
+    """Prefect artifacts of the latest sweep in ``store``, for the flow run it is called in:
+    markdown ``sweep-<data dir>-summary`` and table ``sweep-<data dir>-runs``. Never raises."""
+    from prefect.artifacts import create_markdown_artifact, create_table_artifact
+
+    from knoxel import views
+
+    pub = _Publisher()
+    try:
+        view = views.sweep(store, store.latest("sweep"))
+        data = view.json  # with the min_pass of the sweep's manifest
+        base = f"sweep-{slug(store.root.name)}"
+        pub(f"{base}-summary", create_markdown_artifact, markdown=sweep_markdown(data, str(store.root)),
+            description=f"knoxel sweep into {store.root}: pass rates, failed runs, changes")
+        pub(f"{base}-runs", create_table_artifact, table=sweep_rows(data),
+            description=f"knoxel sweep into {store.root}: one row per run")
+    except Exception as e:  # noqa: BLE001 - publishing must never fail the sweep
+        pub.failed["*"] = f"{type(e).__name__}: {e}"
+        log.warning("knoxel: could not publish the sweep's Prefect artifacts: %s: %s", type(e).__name__, e)
+    return {"created": pub.created, "failed": pub.failed}

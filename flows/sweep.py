@@ -117,6 +117,7 @@ def judge_run(spec: RunSpec, name: str, trace=None, error: str = "", seconds: fl
         error = "the run wrote no outcome"
     verdict = judge(learned, result, spec.scenario.reproduction.expect)
     return helpers.row(scenario=name, scenario_path=spec.scenario_path, seed=spec.seed, data_dir=spec.data_dir,
+                       family=spec.scenario.family,
                        concepts=learned, outcome=result, verdict=verdict, stages=helpers.stage_seconds(stages),
                        seconds=seconds, error=error)
 
@@ -191,9 +192,15 @@ def _run_dask(runs: list[tuple[str, RunSpec]], address: str | None) -> list[dict
 @flow(name="knoxel-sweep", log_prints=False, validate_parameters=True)
 def sweep(scenarios: list[str], seeds: list[int], data_dir: str,
           runner: Literal["sequential", "dask"] = "sequential", address: str | None = None,
-          overrides: dict[str, Any] | None = None):
-    """Each scenario for each seed as a full run, judged; the ``sweep`` artifact in DATA; returns the table."""
+          overrides: dict[str, Any] | None = None, min_pass: float = helpers.MIN_PASS):
+    """Each scenario for each seed as a full run, judged; the ``sweep`` artifact in DATA; returns the table.
+
+    The table and its summary are published as Prefect artifacts (``flows.publish.publish_sweep``).
+    Below ``min_pass`` (a fraction of runs) the flow raises ``BelowMinPass`` after both, so the
+    flow run ends Failed with everything written, and Prefect's automations can act on it.
+    """
     helpers.check_runner(runner, address)
+    min_pass = helpers.check_min_pass(min_pass)
     runs = plan_runs(scenarios, seeds, data_dir, overrides)
     started = time.time()
     if runner == "dask":
@@ -207,11 +214,19 @@ def sweep(scenarios: list[str], seeds: list[int], data_dir: str,
         "runner": runner,
         "address": address,
         "overrides": dict(overrides or {}),
+        "min_pass": min_pass,
         "runs": len(df),
         "passed": int(df["passed"].sum()),
         "seconds": round(time.time() - started, 3),
     }
-    refs = Store(data_dir).commit("sweep", {"sweep": df}, manifest)
+    store = Store(data_dir)
+    refs = store.commit("sweep", {"sweep": df}, manifest)
     df.attrs["version"] = refs["sweep"].version
     df.attrs["seconds"] = manifest["seconds"]
+    from flows.publish import publish_sweep
+
+    publish_sweep(store)
+    below = helpers.below_min_pass(df, min_pass)
+    if below:
+        raise helpers.BelowMinPass(below, refs["sweep"].version)
     return df

@@ -175,10 +175,12 @@ def show(artifact: str = typer.Argument(..., help="artifact name, or `concepts` 
             payload = views.concepts(store, ref)
         elif artifact == "outcome":
             payload = views.outcome(store, ref)
+        elif artifact == "sweep":
+            payload = views.sweep(store, ref)
         else:
             payload = views.generic(store, ref)
         if as_json:
-            print(json.dumps(payload.records, indent=2, default=str))
+            print(json.dumps(payload.records if payload.json is None else payload.json, indent=2, default=str))
         else:
             payload.print(out, limit=limit)
     except (KnoxelError, Exception) as e:  # noqa: BLE001

@@ -17,12 +17,35 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import pandas as pd
 
-from knoxel.errors import InputError
+from knoxel.errors import InputError, KnoxelError
 
 RUNNERS = ("sequential", "dask")
+# The default minimum pass rate: every run passes (a regression sweep fails on any failing run).
+MIN_PASS = 1.0
+
+
+class BelowMinPass(KnoxelError):
+    """The sweep ran through but fewer runs passed than ``--min-pass`` asks (exit 1: the flow run fails)."""
+
+    exit_code = 1
+
+    def __init__(self, message: str, version: str | None = None):
+        super().__init__(message)
+        self.version = version
+
+
+def check_min_pass(value: float) -> float:
+    """``--min-pass``: a fraction of runs in [0, 1]."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"--min-pass {value!r}: expected a fraction of runs from 0 to 1 (1 = every run passes)") from None
+    if not 0.0 <= v <= 1.0:
+        raise InputError(f"--min-pass {value!r}: expected a fraction of runs from 0 to 1 (1 = every run passes)")
+    return v
 
 COLUMNS = [
-    "scenario", "scenario_path", "seed", "data_dir", "passed", "concepts_match", "goal_satisfied",
+    "scenario", "scenario_path", "family", "seed", "data_dir", "passed", "concepts_match", "goal_satisfied",
     "goal_satisfied_truth", "relations_match", "concepts", "formulas", "plan_cost", "plan_length",
     "stage_seconds", "seconds", "error",
 ]
@@ -80,7 +103,7 @@ def stage_seconds(stages: Iterable[Mapping[str, Any]]) -> dict[str, float]:
     return {s["stage"]: round(float(s.get("seconds") or 0.0), 3) for s in stages if s.get("state") != "Skipped"}
 
 
-def row(*, scenario: str, scenario_path: str, seed: int, data_dir: str | Path,
+def row(*, scenario: str, scenario_path: str, seed: int, data_dir: str | Path, family: str | None = None,
         concepts: Sequence[Mapping[str, Any]], outcome: Mapping[str, Any] | None, verdict: Mapping[str, bool],
         stages: Mapping[str, float], seconds: float, error: str = "") -> dict[str, Any]:
     """One sweep row. A run with an error never passes, whatever was judged of its parts."""
@@ -89,6 +112,7 @@ def row(*, scenario: str, scenario_path: str, seed: int, data_dir: str | Path,
     rec = {
         "scenario": scenario,
         "scenario_path": str(scenario_path),
+        "family": family or "",
         "seed": int(seed),
         "data_dir": str(data_dir),
         **{k: bool(verdict.get(k, False)) for k in VERDICT},
@@ -130,12 +154,17 @@ def pass_rates(df: pd.DataFrame) -> list[tuple[str, int, int]]:
 
 
 def pass_rate_lines(df: pd.DataFrame) -> list[str]:
-    """``experiment1: 5/5 passed`` per scenario, plus the failed runs' count when there are any."""
+    """``experiment1: 5/5 passed`` per scenario, plus the failed runs' count when there are any,
+    then ``family stacking: 9/10 passed`` per family when the scenarios carry one."""
     lines = []
     for name, passed, runs in pass_rates(df):
         sub = df[df["scenario"] == name]
         errors = int((sub["error"] != "").sum())
         lines.append(f"{name}: {passed}/{runs} passed" + (f" ({errors} failed to run)" if errors else ""))
+    if "family" in df.columns and (df["family"] != "").any():
+        for fam in dict.fromkeys(df["family"]):
+            sub = df[df["family"] == fam]
+            lines.append(f"family {fam or '(none)'}: {int(sub['passed'].sum())}/{len(sub)} passed")
     return lines
 
 
@@ -155,3 +184,12 @@ def same_results(a: pd.DataFrame, b: pd.DataFrame) -> list[str]:
             elif left.loc[k, c] != right.loc[k, c]:
                 diffs.append(f"{k}: {c} {left.loc[k, c]!r} vs {right.loc[k, c]!r}")
     return diffs
+
+
+def below_min_pass(df: pd.DataFrame, min_pass: float) -> str | None:
+    """None when the sweep's pass rate is at least ``min_pass``, else the one line saying it is not."""
+    passed, runs = int(df["passed"].sum()), len(df)
+    if runs and passed / runs >= min_pass - 1e-12:
+        return None
+    return (f"sweep: {passed}/{runs} runs passed ({100 * passed / max(runs, 1):.0f} %), "
+            f"below --min-pass {min_pass:g} ({100 * min_pass:.0f} %)")

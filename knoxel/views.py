@@ -23,6 +23,7 @@ class View:
     records: Any
     columns: list[str] = field(default_factory=list)
     note: str = ""
+    json: Any = None  # what --json prints when it is more than the records (the sweep's numbers)
 
     def print(self, console: Console, limit: int = 40) -> None:
         if isinstance(self.records, dict):
@@ -123,3 +124,30 @@ def summary(store: Store, trace, expect=None) -> View:
         lines.append("PASS by the judging rule of SCENARIOS.md" if verdict["passed"]
                      else f"FAIL by the judging rule: {', '.join(failed)}")
     return View("summary", recs, ["concept", "relation", "formula"], note="\n".join(lines))
+
+
+def sweep_versions(store: Store, upto: str | None = None):
+    """Every sweep in the data dir, oldest first (up to and including version ``upto``)."""
+    from knoxel.sweep_history import SweepVersion
+
+    out = []
+    for v in store.versions("sweep"):
+        ref = ArtifactRef(name="sweep", version=v)
+        out.append(SweepVersion(v, store.manifest(ref).get("created", ""), store.load(ref)))
+        if v == upto:
+            break
+    return out
+
+
+def sweep(store: Store, ref: ArtifactRef) -> View:
+    """The sweep's numbers (``knoxel.sweep_history.numbers``) and its rows: what the sweep report shows."""
+    from knoxel.sweep_history import change_lines, numbers
+
+    versions = sweep_versions(store, ref.version)
+    data = numbers(versions, store.manifest(ref).get("min_pass"))
+    data["rows"] = _records(versions[-1].table)
+    lines = [f"{r['scenario']}: {r['passed']}/{r['runs']} passed" for r in data["scenarios"]]
+    lines += [f"family {r['family'] or '(none)'}: {r['passed']}/{r['runs']} passed" for r in data["families"]]
+    lines += [f"{len(versions)} sweep(s) in {store.root}; since the one before: " + "; ".join(change_lines(data["changes"]))]
+    cols = ["scenario", "family", "seed", "passed", "formulas", "plan_cost", "seconds", "error"]
+    return View(f"{ref}  a regression sweep", data["rows"], cols, note="\n".join(lines), json=data)

@@ -1,5 +1,7 @@
 """Regression sweeps: one row per run (scenario, seed), judged by SCENARIOS.md."""
 
+from typing import Optional
+
 from pandera.typing import Series
 
 from schemas._base import Table, col
@@ -8,6 +10,8 @@ from schemas._base import Table, col
 class Sweep(Table):
     scenario: Series[str] = col("scenario name")
     scenario_path: Series[str] = col("the scenario file")
+    # Optional so that sweeps stored before families existed still read as history.
+    family: Optional[Series[str]] = col("the scenario's concept family (`family:` of a generated scenario); '' when none")
     seed: Series[int] = col("the seed the run used (replacing the scenario's)")
     data_dir: Series[str] = col("the run's own data dir, where its artifacts stay inspectable")
     passed: Series[bool] = col("the run passes the judging rule of SCENARIOS.md")

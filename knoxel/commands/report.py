@@ -1,4 +1,5 @@
-"""`knoxel report`: one self-contained HTML page about the latest run in a data dir."""
+"""`knoxel report`: one self-contained HTML page about the latest run in a data dir, or about
+the latest sweep when the data dir holds sweeps (``knoxel sweep --data DIR``) and no run."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ def register(app: typer.Typer) -> None:
                out: Optional[Path] = typer.Option(None, "--out", help="the HTML file to write (default DATA/report.html)"),
                no_movies: bool = typer.Option(False, "--no-movies", help="leave out the animated GIFs (faster)"),
                debug: bool = typer.Option(False, "--debug", help="show tracebacks")) -> None:
-        """Write an HTML report of the latest run in DATA (figures and GIFs embedded) and print its path."""
+        """Write an HTML report of the latest run in DATA, or of its latest sweep with a report per run, and print its path."""
         from knoxel.cli import _fail
 
         try:
@@ -24,6 +25,12 @@ def register(app: typer.Typer) -> None:
 
             if not Path(data).is_dir():
                 raise InputError(f"--data {data}: no such data dir")
-            print(write_report(Store(data), out, movies=not no_movies))
+            store = Store(data)
+            if store.versions("sweep") and not store.runs():
+                from knoxel.report.sweep import write_sweep_report
+
+                print(write_sweep_report(store, out, movies=not no_movies))
+            else:
+                print(write_report(store, out, movies=not no_movies))
         except (Exception,) as e:  # noqa: BLE001 - one line for the user
             _fail(e, debug)

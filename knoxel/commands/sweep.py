@@ -3,9 +3,10 @@
     knoxel sweep scenarios/experiment1.yaml --seeds 1..5 --data data/sweep [--runner dask [--address HOST:PORT]]
     knoxel serve --cron "0 3 * * *" scenarios/experiment1.yaml --seeds 1..5 --data data/sweep --name nightly
 
-A sweep exits 0 when it ran through, whatever its runs' verdicts (the table says which
-passed); bad input (the seeds, the runner, a broken scenario, an unknown parameter) is one
-line on stderr and exit code 2, before anything runs or is written.
+A sweep exits 0 when at least ``--min-pass`` of its runs passed (default 1: every run), and 1
+when fewer did, after printing the table and writing the ``sweep`` artifact (the Prefect flow
+run then ends Failed); bad input (the seeds, the runner, ``--min-pass``, a broken scenario, an
+unknown parameter) is one line on stderr and exit code 2, before anything runs or is written.
 """
 
 from __future__ import annotations
@@ -18,12 +19,14 @@ import typer
 
 SEEDS = typer.Option(..., "--seeds", help="seeds to run: A..B (inclusive), N, or a comma list of those")
 RUNNER = typer.Option("sequential", "--runner", help="sequential | dask (Prefect's DaskTaskRunner)")
+MIN_PASS = typer.Option(1.0, "--min-pass", help="the least fraction of runs that must pass (0..1; default 1: "
+                                                 "every run); below it the command exits 1 and the flow run fails")
 ADDRESS = typer.Option(None, "--address", help="with --runner dask: the scheduler of an existing Dask cluster "
                                                "(tcp://HOST:PORT); default: a local cluster of two workers")
 
 
 def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address: Optional[str],
-            sets: Optional[list[str]]) -> dict[str, Any]:
+            sets: Optional[list[str]], min_pass: float = 1.0) -> dict[str, Any]:
     """The sweep flow's parameters, checked (InputError / ScenarioError, exit 2) before anything runs."""
     from knoxel import sweep as helpers
     from knoxel.cli import _overrides
@@ -32,6 +35,7 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
     from flows.sweep import plan_runs
 
     helpers.check_runner(runner, address)
+    min_pass = helpers.check_min_pass(min_pass)
     if runner == "dask":
         try:
             import prefect_dask  # noqa: F401
@@ -43,7 +47,7 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
     data_dir = str(Path(data).resolve())
     plan_runs(paths, seed_list, data_dir, overrides)
     return {"scenarios": paths, "seeds": seed_list, "data_dir": data_dir, "runner": runner, "address": address,
-            "overrides": overrides}
+            "overrides": overrides, "min_pass": min_pass}
 
 
 def sweep_table(df, title: str):
@@ -75,31 +79,50 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def sweep(scenarios: list[Path] = typer.Argument(..., help="scenario files"), seeds: str = SEEDS,
               data: Path = DATA, runner: str = RUNNER, address: Optional[str] = ADDRESS,
-              set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
+              min_pass: float = MIN_PASS, set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
         """Run each SCENARIO for each seed (DATA/<scenario>/seed-<n>), judge each run, print the pass rates."""
         try:
-            params = _inputs(scenarios, seeds, data, runner, address, set_)
+            params = _inputs(scenarios, seeds, data, runner, address, set_, min_pass)
             from flows.sweep import sweep as sweep_flow
-            from knoxel.sweep import pass_rate_lines
+            from knoxel.sweep import BelowMinPass
 
-            df = sweep_flow(**params)
-            where = f"{runner}" + (f" at {address}" if address else "")
-            out.print(sweep_table(df, f"knoxel sweep  (data: {data}, runner: {where}, "
-                                      f"{df.attrs.get('seconds', 0):.0f} s)"))
-            for line in pass_rate_lines(df):
-                out.print(line, highlight=False, soft_wrap=True)
-            if df.attrs.get("version"):
-                out.print(f"sweep@{df.attrs['version']} in {data}  (knoxel show sweep --data {data})",
-                          highlight=False, soft_wrap=True)
+            try:
+                df = sweep_flow(**params)
+            except BelowMinPass as below:
+                # The sweep ran through and is stored: show it, then fail with the one line.
+                _print_sweep(data, runner, address, version=below.version)
+                raise
+            _print_sweep(data, runner, address, version=df.attrs.get("version"), seconds=df.attrs.get("seconds"))
         except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
             _fail(e, debug)
+
+    def _print_sweep(data: Path, runner: str, address: Optional[str], version: Optional[str],
+                     seconds: Optional[float] = None) -> None:
+        from knoxel.store import Store
+        from knoxel.sweep import pass_rate_lines
+        from knoxel.sweep_history import change_lines
+        from knoxel import views
+
+        store = Store(data)
+        ref = store.resolve("sweep", version)
+        df = store.load(ref)
+        secs = seconds if seconds is not None else store.manifest(ref).get("seconds", 0)
+        where = f"{runner}" + (f" at {address}" if address else "")
+        out.print(sweep_table(df, f"knoxel sweep  (data: {data}, runner: {where}, {secs or 0:.0f} s)"))
+        for line in pass_rate_lines(df):
+            out.print(line, highlight=False, soft_wrap=True)
+        changed = views.sweep(store, ref).json["changes"]
+        for line in change_lines(changed):
+            out.print(f"since the sweep before: {line}" if changed else line, highlight=False, soft_wrap=True)
+        out.print(f"sweep@{ref.version} in {data}  (knoxel show sweep --data {data}; knoxel report --data {data})",
+                  highlight=False, soft_wrap=True)
 
     @app.command()
     def serve(scenarios: list[Path] = typer.Argument(..., help="scenario files"),
               cron: str = typer.Option(..., "--cron", help='when to sweep, a cron expression ("0 3 * * *": 03:00 daily)'),
               seeds: str = SEEDS, data: Path = DATA,
               name: str = typer.Option("regression", "--name", help="the deployment's name (knoxel-sweep/NAME)"),
-              runner: str = RUNNER, address: Optional[str] = ADDRESS,
+              runner: str = RUNNER, address: Optional[str] = ADDRESS, min_pass: float = MIN_PASS,
               set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
         """Serve the sweep as a scheduled deployment on the Prefect server at PREFECT_API_URL (until Ctrl-C)."""
         try:
@@ -111,7 +134,7 @@ def register(app: typer.Typer) -> None:
             if not name.strip():
                 raise InputError("--name: empty")
             _check_cron(cron)
-            params = _inputs(scenarios, seeds, data, runner, address, set_)
+            params = _inputs(scenarios, seeds, data, runner, address, set_, min_pass)
             from prefect.types.entrypoint import EntrypointType
 
             from flows.sweep import sweep as sweep_flow

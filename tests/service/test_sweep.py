@@ -90,7 +90,9 @@ def test_a_failing_run_is_recorded_and_the_sweep_goes_on(sequential_sweep, tmp_p
     shutil.rmtree(plan_dir)
     plan_dir.write_text("not a folder")
     r = run_sweep(data)
-    assert r.proc.returncode == 0, r.proc.stderr
+    # below the default --min-pass (every run passes): exit 1 with one line, after the table
+    assert r.proc.returncode == 1, r.proc.stderr
+    assert r.proc.stderr == "knoxel: sweep: 1/2 runs passed (50 %), below --min-pass 1 (100 %)\n", r.proc.stderr
     assert "experiment1: 1/2 passed (1 failed to run)" in r.proc.stdout, r.proc.stdout
     assert "ERROR" in r.proc.stdout and "PASS" in r.proc.stdout
     df = r.table.set_index("seed")
@@ -105,8 +107,9 @@ def test_a_planner_timeout_fails_every_run_with_its_error(sequential_sweep, tmp_
     assert sequential_sweep.proc.returncode == 0
     data = tmp_path / "timeout"
     shutil.copytree(sequential_sweep.data, data)
-    r = run_sweep(data, "--set", "planning.timeout=0.001", "--set", "planning.diagnosis_timeout=0.001")
-    assert r.proc.returncode == 0, r.proc.stderr
+    r = run_sweep(data, "--set", "planning.timeout=0.001", "--set", "planning.diagnosis_timeout=0.001",
+                  "--min-pass", "0")
+    assert r.proc.returncode == 0, r.proc.stderr  # --min-pass 0: the sweep itself does not fail
     assert "experiment1: 0/2 passed (2 failed to run)" in r.proc.stdout, r.proc.stdout
     df = r.table
     assert list(df.seed) == [1, 2]  # the second run was made after the first failed
@@ -118,6 +121,7 @@ def test_a_planner_timeout_fails_every_run_with_its_error(sequential_sweep, tmp_
 @pytest.mark.parametrize("args, message", [
     (["--seeds", "5..1"], "--seeds '5..1'"),
     (["--seeds", SEEDS, "--runner", "spark"], "--runner spark: unknown runner"),
+    (["--seeds", SEEDS, "--min-pass", "1.5"], "--min-pass 1.5: expected a fraction"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
     r = knoxel_cli("sweep", EXPERIMENT1, "--data", tmp_path / "d", *args, timeout=120)
@@ -150,7 +154,7 @@ def test_the_command_gives_the_flow_absolute_paths(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     params = _inputs([EXPERIMENT1], "1..3", Path("d"), "dask", None, ["planning.timeout=5"])
     assert params == {"scenarios": [str(EXPERIMENT1.resolve())], "seeds": [1, 2, 3], "data_dir": str(tmp_path / "d"),
-                      "runner": "dask", "address": None, "overrides": {"planning.timeout": 5}}
+                      "runner": "dask", "address": None, "overrides": {"planning.timeout": 5}, "min_pass": 1.0}
 
 
 def test_a_broken_scenario_is_one_line_and_exit_2(tmp_path):
