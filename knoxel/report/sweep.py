@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from knoxel.report.html import CSS, _data_uri, _missing, _table
+from knoxel.report.trend import SINGULAR
 from knoxel.store import Store
 
 SWEEP_CSS = """
@@ -69,10 +70,13 @@ def render(data: Mapping[str, Any], data_dir: str, links: Mapping[tuple[str, int
     parts.append(_table(["seed", "pass rate"], [[_e(r["seed"]), _rate(r)] for r in data["seeds"]], num=[0]))
 
     parts.append("<h2>Trend across sweeps</h2>")
+    figures = []
     for by, png in trends.items():
-        parts.append(f'<figure><img alt="pass rate per {by[:-1]}" src="{_data_uri("image/png", png)}">'
-                     f"<figcaption>Date of each sweep in this data dir against its pass rate per {by[:-1]}."
-                     f"</figcaption></figure>")
+        what = SINGULAR.get(by, by)
+        figures.append(f'<figure><img alt="pass rate per {what}" src="{_data_uri("image/png", png)}">'
+                       f"<figcaption>Date of each sweep in this data dir against its pass rate per {what}."
+                       f"</figcaption></figure>")
+    parts.append('<div class="pair">' + "".join(figures) + "</div>" if len(figures) > 1 else "".join(figures))
     rows = [[f"<code>{_e(p['version'])}</code>", _e(p["created"]), f"{p['passed']}/{p['runs']}",
              _e(", ".join(f"{k}: {100 * v:.0f} %" for k, v in p["scenarios"].items()))] for p in data["history"]]
     parts.append(_table(["sweep", "date (UTC)", "passed", "per scenario"], rows))

@@ -44,12 +44,13 @@ def test_serve_a_scheduled_sweep_and_run_it(sequential_sweep, prefect_server, tm
     env = dict(os.environ, PREFECT_RUNNER_POLL_FREQUENCY="2")
     with open(log, "w") as fh:
         proc = subprocess.Popen([str(BIN / "knoxel"), "serve", "--cron", "0 3 * * *", str(EXPERIMENT1),
-                                 "--seeds", SEEDS, "--data", str(data), "--name", "t"],
+                                 "--seeds", SEEDS, "--data", str(data), "--name", "t", "--min-pass", "0.5"],
                                 stdout=fh, stderr=subprocess.STDOUT, env=env)
     try:
         deployment = _wait_for_deployment(proc, log)
         assert [s.schedule.cron for s in deployment.schedules] == ["0 3 * * *"]
         assert deployment.parameters["seeds"] == [1, 2] and deployment.parameters["data_dir"] == str(data.resolve())
+        assert deployment.parameters["min_pass"] == 0.5
         run = run_deployment(name=DEPLOYMENT, timeout=240, poll_interval=2)
         assert run.state is not None and run.state.is_completed(), (run.state, log.read_text()[-3000:])
         after = Store(data).versions("sweep")

@@ -32,9 +32,50 @@ SEEDS = "1..2"
 BREAK = ("--set", "learn.place_decimals=0")
 
 
+class Hook:
+    """A webhook on loopback that keeps what is POSTed to it: where the notification goes."""
+
+    def __init__(self) -> None:
+        import http.server
+        import threading
+
+        received = self.received = []
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def do_POST(self):  # noqa: N802 - http.server's name
+                received.append(self.rfile.read(int(self.headers.get("Content-Length") or 0)).decode())
+                self.send_response(200)
+                self.end_headers()
+
+            def log_message(self, *args):
+                pass
+
+        self.server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/notify"
+        threading.Thread(target=self.server.serve_forever, daemon=True).start()
+
+
+def _automation(hook: Hook, tmp: Path) -> subprocess.CompletedProcess:
+    """docs/sweep-failed-automation.yaml on the session's server, notifying ``hook`` (a real
+    custom-webhook notification block), made the way docs/service.md says."""
+    from prefect.blocks.notifications import CustomWebhookNotificationBlock
+
+    from tests.conftest import BIN, ROOT
+
+    block = CustomWebhookNotificationBlock(url=hook.url, method="POST", allow_private_urls=True,
+                                           json_data={"subject": "{{subject}}", "body": "{{body}}"})
+    block_id = block.save("knoxel-sweep-test-hook", overwrite=True)
+    text = (ROOT / "docs" / "sweep-failed-automation.yaml").read_text().replace("BLOCK_ID", str(block_id))
+    (tmp / "automation.yaml").write_text(text)
+    return subprocess.run([str(BIN / "prefect"), "automation", "create", "--from-file", str(tmp / "automation.yaml")],
+                          capture_output=True, text=True, timeout=120)
+
+
 class Sweeps:
     def __init__(self, root: Path):
         self.root = root
+        self.hook = Hook()
+        self.automation: subprocess.CompletedProcess | None = None
         self.data = root / "hist"
         self.scenarios = [root / "sc" / "experiment1.yaml", root / "sc" / "place.yaml"]
         self.procs: list[subprocess.CompletedProcess] = []
@@ -58,6 +99,7 @@ def sweeps(sequential_sweep, tmp_path_factory, prefect_server) -> Sweeps:
         path.write_text((SCENARIOS / path.name).read_text() + f"\nfamily: {family}\n")
     shutil.copytree(sequential_sweep.data / "experiment1", s.data / "experiment1")  # its runs' stages are cached
     s.procs.append(s.sweep())
+    s.automation = _automation(s.hook, s.root)  # before the failing sweep
     plan = s.data / "experiment1" / "seed-1" / "plan.parquet"
     shutil.rmtree(plan)
     plan.write_text("not a folder")
@@ -112,6 +154,19 @@ def test_the_prefect_flow_runs_end_failed_below_min_pass_with_their_artifacts(sw
     verdicts = {(r["scenario"], r["seed"]): (r["verdict"], r["stage"]) for r in rows}
     assert verdicts == {("experiment1", 1): ("ERROR", "plan"), ("experiment1", 2): ("PASS", ""),
                         ("place", 1): ("FAIL", "concepts"), ("place", 2): ("FAIL", "concepts")}
+
+
+def test_a_failed_sweep_sends_the_notification_of_the_documented_automation(sweeps):
+    import time
+
+    assert sweeps.automation.returncode == 0, sweeps.automation.stdout + sweeps.automation.stderr
+    deadline = time.time() + 90
+    while not sweeps.hook.received and time.time() < deadline:
+        time.sleep(1)
+    assert len(sweeps.hook.received) == 1, sweeps.hook.received  # the failed sweep only, not the passing one
+    note = json.loads(sweeps.hook.received[0])
+    assert note["subject"].startswith("knoxel sweep failed: ")
+    assert "below --min-pass 1" in note["body"] and str(sweeps.data.resolve()) in note["body"], note
 
 
 def _expected(tables):
