@@ -62,7 +62,8 @@ def _automation(hook: Hook, tmp: Path) -> subprocess.CompletedProcess:
 
     from tests.conftest import BIN, ROOT
 
-    block = CustomWebhookNotificationBlock(url=hook.url, method="POST", allow_private_urls=True,
+    block = CustomWebhookNotificationBlock(name="knoxel-sweep-test", url=hook.url, method="POST",
+                                           allow_private_urls=True,
                                            json_data={"subject": "{{subject}}", "body": "{{body}}"})
     block_id = block.save("knoxel-sweep-test-hook", overwrite=True)
     text = (ROOT / "docs" / "sweep-failed-automation.yaml").read_text().replace("BLOCK_ID", str(block_id))
@@ -218,7 +219,7 @@ def test_the_sweep_report_shows_rates_failures_trend_and_links(report, sweeps):
     html = report.read_text(encoding="utf-8")
     assert "http" not in html.lower() and "<script" not in html.lower()
     for text in ("Pass rate per scenario", "Pass rate per family", "Pass rate per seed", "Trend across sweeps",
-                 "Failed runs", "Time per stage", "1/2 (50 %)", "0/2 (0 %)", "1/4 runs passed",
+                 "Failed runs", "Time per stage", "1/2 (50 %)", "0/2 (0 %)", "1/4 (25 %) runs passed",
                  "below --min-pass 1", "stopped passing: experiment1, place"):
         assert text in html, text
     # each failed run with the stage it failed in and why
