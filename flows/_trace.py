@@ -20,16 +20,13 @@ class Trace:
         self.results: list[StageResult] = []
 
     def step(self, name: str) -> dict[str, ArtifactRef] | None:
-        """Run stage ``name`` as a Prefect task; None if that stage is not implemented yet."""
+        """Run stage ``name`` as a Prefect task; None when it is skipped (after ``until``, or no input)."""
         if self._stopped:
             self.results.append(StageResult(stage=name, state="Skipped", message=f"after --until {self.until}"))
             return None
         if name == self.until:
             self._stopped = True
-        if name not in STAGES:
-            self.results.append(StageResult(stage=name, state="Skipped", message="not implemented yet"))
-            return None
-        stage = STAGES[name]
+        stage = STAGES[name]  # every stage of ORDER is imported by tasks/__init__.py, or nothing runs
         missing = [i for i in stage.inputs if i not in self.refs]
         if missing:
             self.results.append(StageResult(stage=name, state="Skipped", message=f"no input {', '.join(missing)}"))

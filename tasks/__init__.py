@@ -14,13 +14,9 @@ ORDER = [
     "execute", "outcome",                              # plan -> outcome
 ]
 
-STAGES: dict[str, Stage] = {}
-for _name in ORDER:
-    try:
-        STAGES[_name] = import_module(f"tasks.{_name}").STAGE
-    except ModuleNotFoundError as _e:  # a stage whose module is not written yet
-        if _e.name != f"tasks.{_name}":
-            raise
+# A missing or broken stage module is an error here: a pipeline that silently ran fewer
+# stages could report success.
+STAGES: dict[str, Stage] = {name: import_module(f"tasks.{name}").STAGE for name in ORDER}
 
 TASKS = {name: prefect_task(stage) for name, stage in STAGES.items()}
 

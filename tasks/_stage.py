@@ -1,7 +1,8 @@
 """What every stage has in common: its declaration, its cache key, and its Prefect task.
 
 A stage is declared once (``Stage``): the artifacts it reads, the parameters it depends on,
-the modules whose code it runs, and a function ``run(ctx) -> {artifact: data}``. From that
+and a function ``run(ctx) -> {artifact: data}``; the code it runs is found from its module's
+imports (``tasks._code``), never listed by hand. From that
 declaration ``prefect_task`` makes one typed Prefect task that
 
 - takes a ``RunSpec`` and the ``ArtifactRef``s of its inputs (never DataFrames),
@@ -17,13 +18,11 @@ data dir is never run again, even if Prefect's own cache was wiped.
 from __future__ import annotations
 
 import hashlib
-import importlib
-import inspect
 import json
 import time
 import uuid
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable
 
@@ -33,6 +32,7 @@ from knoxel.config import Config, load_config
 from knoxel.errors import InputError, KnoxelError
 from knoxel.scenario import Scenario, load_scenario
 from knoxel.store import ArtifactRef, Store
+from tasks._code import code_version
 
 
 class RunSpec(BaseModel):
@@ -96,7 +96,6 @@ class Stage:
     inputs: tuple[str, ...]
     params: Callable[[RunSpec], dict[str, Any]]
     run: Callable[[StageContext], dict[str, Any]]
-    code: tuple[str, ...] = ()  # modules whose source is part of the code version
     reads_scenario: bool = False
     reads_truth: bool = False
     description: str = ""
@@ -107,30 +106,24 @@ class Stage:
 
         return Catalog().written_by(self.name)
 
-    def code_version(self) -> str:
-        """A hash of the stage module's source and of the core modules it declares."""
-        return _source_hash((self.run.__module__, *self.code))
+    def code_version(self, root: Path | None = None) -> str:
+        """A hash of every project module the stage's module can execute (``tasks._code``);
+        ``root`` is the folder holding the project's packages (default: this one)."""
+        return code_version(self.run.__module__, root)
 
-    def cache_key(self, spec: RunSpec, inputs: dict[str, ArtifactRef], params: dict[str, Any]) -> str:
+    def cache_key(self, spec: RunSpec, inputs: dict[str, ArtifactRef], params: dict[str, Any],
+                  root: Path | None = None) -> str:
         blob = json.dumps(
             {
                 "stage": self.name,
                 "inputs": {k: v.version for k, v in sorted(inputs.items())},
                 "params": params,
-                "code": self.code_version(),
+                "code": self.code_version(root),
             },
             sort_keys=True,
             default=str,
         )
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
-
-
-@lru_cache(maxsize=None)
-def _source_hash(modules: tuple[str, ...]) -> str:
-    h = hashlib.sha256()
-    for name in modules:
-        h.update(Path(inspect.getfile(importlib.import_module(name))).read_bytes())
-    return h.hexdigest()[:16]
 
 
 class StageResult(BaseModel):

@@ -16,6 +16,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="camera", inputs=("true_poses",), params=params, run=run, reads_truth=True,
-    code=("knoxel.sim.camera",),
     description="the simulated camera: true positions plus Gaussian noise per axis",
 )

@@ -15,6 +15,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="clusters", inputs=("knoxels", "projections", "memberships"), params=params, run=run,
-    code=("knoxel.learn.clusters", "knoxel.learn.stages", "knoxel.relations"),
     description="cluster knoxels, prototype membership, kept clusters",
 )

@@ -18,6 +18,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="concepts", inputs=("knoxels", "projections", "memberships", "clusters"), params=params, run=run,
-    code=("knoxel.learn.grounding", "knoxel.learn.words", "knoxel.figures.concepts"),
     description="grounded concepts with their wording, and the knoxel/cluster figure",
 )

@@ -15,6 +15,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="domain", inputs=(), params=params, run=run,
-    code=("knoxel.planning.domain", "knoxel.planning.params"),
     description="the PDDL domain: desks, a robot, pick/place/move with costs, capacity and amount",
 )

@@ -49,7 +49,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="execute", inputs=("plan", "concepts"), params=params, run=run, reads_scenario=True,
-    code=("knoxel.execution.executor", "knoxel.execution.render", "knoxel.sim.robot", "knoxel.sim.world",
-          "knoxel.sim.reproduction", "knoxel.planning.planners", "knoxel.planning.task"),
     description="the learning robot executes the plan, checking each effect by perception, replanning",
 )

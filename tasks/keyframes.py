@@ -20,6 +20,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="keyframes", inputs=("frames",), params=params, run=run,
-    code=("knoxel.keyframes", "knoxel.figures.speeds"),
     description="speeds, OMUs and key frames with averaged positions",
 )

@@ -18,6 +18,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="knoxels", inputs=("keyframes", "objects"), params=params, run=run,
-    code=("knoxel.knoxels", "knoxel.relations", "knoxel.colour", "knoxel.space"),
     description="knoxels: source/target properties and their spatial relation",
 )

@@ -21,6 +21,5 @@ def run(ctx: StageContext) -> dict:
 STAGE = Stage(
     name="outcome", inputs=("final_scene", "final_truth", "concepts", "goals", "plan", "execution_log"),
     params=params, run=run, reads_truth=True,
-    code=("knoxel.outcome", "knoxel.planning.task", "knoxel.planning.goals", "knoxel.relations"),
     description="goal satisfied (perceived and true), relations, plan figures",
 )

@@ -20,6 +20,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="plan", inputs=("scene", "concepts", "problem", "domain"), params=params, run=run,
-    code=problem_stage.STAGE.code + ("knoxel.planning.planners", "tasks.problem"),
     description="plan with the chosen planner and validate the plan against domain and problem",
 )

@@ -29,7 +29,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="problem", inputs=("scene", "concepts"), params=params, run=run,
-    code=("knoxel.planning.task", "knoxel.planning.problem", "knoxel.planning.goals", "knoxel.planning.domain",
-          "knoxel.relations", "knoxel.colour"),
     description="problem.pddl from the perceived scene and the concepts; the formula chosen per concept",
 )

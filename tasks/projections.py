@@ -16,6 +16,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="projections", inputs=("knoxels",), params=params, run=run,
-    code=("knoxel.learn.projections", "knoxel.learn.clusters", "knoxel.learn.stages", "knoxel.relations", "knoxel.space"),
     description="the projection search: which projections yield clusters, and their members",
 )

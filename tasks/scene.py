@@ -30,6 +30,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="scene", inputs=(), params=params, run=run, reads_scenario=True,
-    code=("knoxel.sim.reproduction", "knoxel.sim.world", "knoxel.sim.camera"),
     description="the learning robot perceives the reproduction scene",
 )

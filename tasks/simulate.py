@@ -22,6 +22,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="simulate", inputs=(), params=params, run=run, reads_scenario=True,
-    code=("knoxel.sim.demonstrate", "knoxel.sim.world", "knoxel.sim.robot", "knoxel.sim.params"),
     description="pybullet: the demonstrating robot carries out every demonstration step",
 )

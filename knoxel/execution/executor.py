@@ -44,6 +44,7 @@ import numpy as np
 import pandas as pd
 
 from knoxel.execution.params import ExecParams
+from knoxel.planning.errors import PlanningError
 from knoxel.planning.problem import place_constant
 from knoxel.progress import progress
 from knoxel.relations import AT_CONTEXT, classify, relation_features
@@ -399,7 +400,7 @@ class _Executor:
             scene, notes = self.recover()
             try:
                 new_plan = self.replan(scene, self.robot.desk, self.robot.holding)
-            except Exception as e:  # the caller judges the outcome; a replanner's fault ends execution
+            except PlanningError as e:  # an expected end (no plan); any other exception is a bug and propagates
                 failure = f"{failure}; replan failed: {type(e).__name__}: {e}"
                 self.mark(f"FAILED: replan failed: {type(e).__name__}: {e}")
                 break

@@ -16,6 +16,7 @@ from PIL import Image
 
 import schemas
 from knoxel.execution import ExecParams, execute_plan, free_spot, not_upright, on_floor, parse_place, scene_png
+from knoxel.planning.errors import PlanningError
 from knoxel.planning.problem import place_constant
 from knoxel.sim import World, build_reproduction
 from tests.execution.plans import EXP1_CONCEPTS, EXP1_PLAN, EXP2_CONCEPTS, RealReplanner, exp2_plan, plan_table
@@ -134,9 +135,9 @@ def test_failures_end_without_raising(exp1):
         assert not r0.completed and "replans exhausted" in r0.failure and r0.replans == 0
         assert len(r0.log) == 1 and not r0.log.observed.iloc[0] and "FAILED" in r0.log.note.iloc[0]
 
-        # a replanner that fails
+        # a replanner that finds no plan (its expected failure; any other exception propagates)
         def broken(scene, desk, holding):
-            raise RuntimeError("no plan today")
+            raise PlanningError([1], "no plan today")
 
         r1 = execute_plan(world, world.robot, bad, broken, ExecParams(), exp1.vision.sigma, 2)
         assert not r1.completed and "replan failed" in r1.failure and "no plan today" in r1.log.note.iloc[-1]

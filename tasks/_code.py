@@ -1,0 +1,102 @@
+"""A stage's code version, derived from the code it can run: no module list is written by hand.
+
+The code version of a stage is a hash of the source of every project module its stage
+module can execute: the closure of its project imports (at any depth, also the imports
+inside functions, which is where stages import the core), together with the ``__init__``
+of every package on the way (importing ``knoxel.sim.camera`` executes ``knoxel/sim/__init__.py``).
+A package passed through on the way to one of its modules counts with its own source, but
+what *it* imports is not followed: those modules are only executed to define names the
+stage never uses (``knoxel.config`` imports ``knoxel.execution.params``; the executor,
+which ``knoxel/execution/__init__.py`` imports, is not code the simulator runs). A package
+imported by name (``from knoxel.sim import build_reproduction``) is followed like a module.
+Imports are read statically (``ast``), so an edit to any module a stage can reach changes the
+stage's cache key, and an edit anywhere else does not.
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+from functools import lru_cache
+from pathlib import Path
+
+# The top-level packages of this project; imports of anything else (the standard library,
+# numpy, prefect, ...) are versioned by the environment, not by the code version.
+PROJECT_PACKAGES = ("knoxel", "tasks", "flows", "schemas")
+
+
+def project_root() -> Path:
+    """The folder that holds the project's packages (the repo, or site-packages)."""
+    return Path(__file__).resolve().parent.parent
+
+
+def module_file(name: str, root: Path) -> Path | None:
+    """The source file of project module ``name`` under ``root``; None if it is not one."""
+    if name.split(".")[0] not in PROJECT_PACKAGES:
+        return None
+    base = root.joinpath(*name.split("."))
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+@lru_cache(maxsize=4096)
+def _imported_names(path: Path, mtime_ns: int, size: int, package: str) -> tuple[str, ...]:
+    """Every module name an import statement in ``path`` may name (keyed on the file's stat)."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    names: list[str] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.extend(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1])
+                base = f"{base}.{node.module}" if node.module else base
+            else:
+                base = node.module or ""
+            names.append(base)
+            # `from pkg import sub` may import the submodule pkg.sub
+            names.extend(f"{base}.{alias.name}" for alias in node.names if alias.name != "*")
+    return tuple(names)
+
+
+def _parents(name: str) -> list[str]:
+    parts = name.split(".")
+    return [".".join(parts[:i]) for i in range(1, len(parts))]
+
+
+def module_closure(module: str, root: Path | None = None) -> dict[str, Path]:
+    """Every project module ``module`` can execute, by name, with its file under ``root``."""
+    root = Path(root) if root is not None else project_root()
+    found: dict[str, Path] = {}
+    followed: set[str] = set()
+    todo = [(module, True)]  # (name, follow its imports): only a package passed through is not followed
+    while todo:
+        name, follow = todo.pop()
+        if name in followed or (name in found and not follow):
+            continue
+        path = module_file(name, root)
+        if path is None:
+            continue
+        found[name] = path
+        todo.extend((parent, False) for parent in _parents(name))
+        if follow:
+            followed.add(name)
+            package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+            st = path.stat()
+            todo.extend((imported, True) for imported in _imported_names(path, st.st_mtime_ns, st.st_size, package))
+    return found
+
+
+def code_version(module: str, root: Path | None = None) -> str:
+    """A hash of the source of every project module ``module`` can execute."""
+    root = Path(root) if root is not None else project_root()
+    h = hashlib.sha256()
+    for name, path in sorted(module_closure(module, root).items()):
+        h.update(name.encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()[:16]

@@ -1,0 +1,204 @@
+"""Point 1 of issue 14: a stage's code version covers every project module it can run.
+
+The test edits each project module in a temporary copy of the project and checks, through
+the product's own cache-key computation on that copy, that exactly the stages that can run
+the module, and the stages downstream of them, would rerun. "Can run" is computed here
+independently of the product: from the compiled bytecode's IMPORT_NAME instructions (the
+product reads the source's ``ast``), with the same rule for packages (a package passed
+through on the way to a module contributes its own ``__init__``, not what it imports).
+One real ``knoxel run`` on the copy checks the wiring end to end.
+"""
+
+from __future__ import annotations
+
+import dis
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tasks import ORDER, STAGES
+from knoxel.store import ArtifactRef
+from tests.conftest import ROOT
+
+PACKAGES = ("knoxel", "tasks", "flows", "schemas")
+
+
+def _copy_project(dest: Path) -> Path:
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+    for name in PACKAGES:
+        shutil.copytree(ROOT / name, dest / name, symlinks=True, ignore=ignore)
+    for name in ("catalog.yaml", "pyproject.toml"):
+        shutil.copy2(ROOT / name, dest / name)
+    shutil.copytree(ROOT / "scenarios", dest / "scenarios")
+    return dest
+
+
+# ------------------------------------------------------------------ the test's own import graph
+def _file_of(name: str, root: Path) -> Path | None:
+    if name.split(".")[0] not in PACKAGES:
+        return None
+    base = root.joinpath(*name.split("."))
+    for f in (Path(f"{base}.py"), base / "__init__.py"):
+        if f.is_file():
+            return f
+    return None
+
+
+def _bytecode_imports(path: Path, package: str) -> set[str]:
+    """Module names the compiled code's IMPORT_NAME instructions can load (nested code too)."""
+    found: set[str] = set()
+    todo = [compile(path.read_text(), str(path), "exec")]
+    while todo:
+        code = todo.pop()
+        todo.extend(c for c in code.co_consts if hasattr(c, "co_code"))
+        instrs = list(dis.get_instructions(code))
+        for i, ins in enumerate(instrs):
+            if ins.opname != "IMPORT_NAME":
+                continue
+            level, fromlist = instrs[i - 2].argval, instrs[i - 1].argval
+            name = ins.argval
+            if level:
+                parent = package.rsplit(".", level - 1)[0] if level > 1 else package
+                name = f"{parent}.{name}" if name else parent
+            found.add(name)
+            for item in fromlist or ():
+                if item != "*":
+                    found.add(f"{name}.{item}")
+    return found
+
+
+def _runs(module: str, root: Path) -> set[Path]:
+    """Files of the project modules ``module`` can execute."""
+    files: dict[str, Path] = {}
+    followed: set[str] = set()
+    todo = [(module, True)]
+    while todo:
+        name, follow = todo.pop()
+        f = _file_of(name, root)
+        if f is None or name in followed or (name in files and not follow):
+            continue
+        files[name] = f
+        parts = name.split(".")
+        todo += [(".".join(parts[:k]), False) for k in range(1, len(parts))]
+        if follow:
+            followed.add(name)
+            pkg = name if f.name == "__init__.py" else name.rpartition(".")[0]
+            todo += [(n, True) for n in _bytecode_imports(f, pkg)]
+    return set(files.values())
+
+
+def _downstream(direct: set[str]) -> set[str]:
+    """``direct`` and every stage that reads (transitively) an artifact one of them writes."""
+    catalog = yaml.safe_load((ROOT / "catalog.yaml").read_text())
+    writer = {name: entry["metadata"]["knoxel"]["stage"] for name, entry in catalog.items()}
+    result = set(direct)
+    for name in ORDER:  # pipeline order: every writer comes before its readers
+        if any(writer.get(i) in result for i in STAGES[name].inputs):
+            result.add(name)
+    return result
+
+
+# ------------------------------------------------------------------ the checks
+@pytest.fixture(scope="module")
+def project_copy(tmp_path_factory) -> Path:
+    return _copy_project(tmp_path_factory.mktemp("project"))
+
+
+def _keys(root: Path) -> dict[str, str]:
+    refs = {}
+    return {name: stage.cache_key(None, refs, {}, root=root) for name, stage in STAGES.items()}
+
+
+def _edit(path: Path) -> bytes:
+    old = path.read_bytes()
+    path.write_bytes(old + b"\n# edited by the code-version test\n")
+    return old
+
+
+def test_every_module_edit_reruns_exactly_the_stages_that_run_it(project_copy):
+    root = project_copy
+    stage_files = {name: _runs(STAGES[name].run.__module__, root) for name in ORDER}
+    base = _keys(root)
+    modules = sorted(p for pkg in PACKAGES for p in (root / pkg).rglob("*.py"))
+    assert len(modules) > 60
+    reached = 0
+    for path in modules:
+        old = _edit(path)
+        try:
+            changed = {name for name, key in _keys(root).items() if key != base[name]}
+        finally:
+            path.write_bytes(old)
+        expected = {name for name, files in stage_files.items() if path in files}
+        rel = path.relative_to(root)
+        assert changed == expected, f"{rel}: cache key changed for {sorted(changed)}, expected {sorted(expected)}"
+        assert _downstream(changed) == _downstream(expected)
+        reached += bool(expected)
+    assert _keys(root) == base
+    assert 30 < reached < len(modules)  # the graph is neither empty nor everything
+
+
+# A hand-checked table: module -> the stages whose own code version must change.
+# (The issue's examples: the outcome perceives relations through planning.problem; the
+# learning robot looks through sim.camera and judges effects with relations; the scene is
+# built with the robot and the simulator's parameters.)
+TABLE = {
+    "knoxel/planning/problem.py": {"problem", "plan", "execute", "outcome"},
+    "knoxel/sim/camera.py": {"camera", "scene", "execute"},
+    "knoxel/relations.py": {"knoxels", "projections", "clusters", "concepts", "problem", "plan", "execute",
+                            "outcome"},
+    "knoxel/sim/robot.py": {"simulate", "scene", "execute"},
+    "knoxel/outcome.py": {"outcome"},
+    "knoxel/learn/words.py": {"concepts"},
+    "knoxel/cli.py": set(),
+    "knoxel/report/html.py": set(),
+    "flows/run.py": set(),
+}
+
+
+@pytest.mark.parametrize("module", sorted(TABLE))
+def test_hand_checked_modules(project_copy, module):
+    base = _keys(project_copy)
+    old = _edit(project_copy / module)
+    try:
+        changed = {name for name, key in _keys(project_copy).items() if key != base[name]}
+    finally:
+        (project_copy / module).write_bytes(old)
+    assert changed == TABLE[module]
+
+
+def test_no_hand_written_module_list_remains():
+    for name, stage in STAGES.items():
+        assert not hasattr(stage, "code"), f"stage {name} still declares its code by hand"
+
+
+def _run(root: Path, data: Path, until: str) -> dict[str, str]:
+    env = dict(os.environ, PYTHONPATH=str(root))
+    cmd = [sys.executable, "-c", "from knoxel.cli import app; app()", "run", "scenarios/experiment1.yaml",
+           "--data", str(data), "--until", until]
+    proc = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    record = json.loads(max((data / "runs").glob("*.json"), key=lambda p: p.stat().st_mtime_ns).read_text())
+    return {s["stage"]: s["state"] for s in record["stages"]}
+
+
+@pytest.mark.slow
+def test_a_real_run_reruns_the_stage_whose_code_changed(project_copy, tmp_path, prefect_server):
+    """knoxel/figures/__init__.py is executed by the keyframes stage (it draws the speed
+    figure) and was in no hand-written list: editing it must rerun keyframes, not the
+    simulation or the camera."""
+    data = tmp_path / "data"
+    first = _run(project_copy, data, "keyframes")
+    assert [first[s] for s in ("simulate", "camera", "keyframes")] == ["Completed"] * 3
+    module = project_copy / "knoxel" / "figures" / "__init__.py"
+    old = _edit(module)
+    try:
+        second = _run(project_copy, data, "keyframes")
+    finally:
+        module.write_bytes(old)
+    assert [second[s] for s in ("simulate", "camera", "keyframes")] == ["Cached", "Cached", "Completed"]
