@@ -40,3 +40,9 @@ class StageError(KnoxelError):
     def __init__(self, stage: str, message: str):
         super().__init__(f"stage {stage}: {message}")
         self.stage, self.message = stage, message
+
+
+class BlindfoldError(PermissionError):
+    """A stage that learns reached for what it may not know: the scenario (its ``expect``
+    block, the demonstration steps) or the simulator's true poses. Always a bug in the
+    stage, never the user's fault, so it is not a ``KnoxelError``."""

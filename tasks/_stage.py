@@ -32,6 +32,7 @@ from knoxel.config import Config, load_config
 from knoxel.errors import InputError, KnoxelError
 from knoxel.scenario import Scenario, load_scenario
 from knoxel.store import ArtifactRef, Store
+from tasks._blind import BlindContext, Known, blind_loader
 from tasks._code import code_version
 
 
@@ -57,14 +58,19 @@ class RunSpec(BaseModel):
     def store(self) -> Store:
         return Store(self.data_dir)
 
+    def known(self) -> Known:
+        """What a blind stage may know of this run (``tasks._blind``)."""
+        return Known.of(self.scenario, self.config)
+
 
 @dataclass
 class StageContext:
-    """What a stage's ``run`` sees: its parameters and its inputs, loaded on demand.
+    """What a sighted stage's ``run`` sees: its parameters and its inputs, loaded on demand.
 
-    Only stages declared ``reads_scenario`` (the demonstrator, the simulator, evaluation)
-    get the scenario; only ``reads_truth`` stages may load evaluation-only artifacts. The
-    learner's stages see artifacts and parameters, nothing else.
+    Only stages declared ``reads_scenario`` (the demonstrator, the simulator, the learning
+    robot's world) get the scenario; only ``reads_truth`` stages may load evaluation-only
+    artifacts. Every other stage is blind: it gets a ``BlindContext`` (``tasks._blind``),
+    which holds neither the spec nor the store.
     """
 
     stage: "Stage"
@@ -94,11 +100,28 @@ class Stage:
 
     name: str
     inputs: tuple[str, ...]
-    params: Callable[[RunSpec], dict[str, Any]]
-    run: Callable[[StageContext], dict[str, Any]]
+    params: Callable[[Any], dict[str, Any]]  # of a ``Known`` when blind, of the ``RunSpec`` otherwise
+    run: Callable[[Any], dict[str, Any]]     # of a ``BlindContext`` when blind, of a ``StageContext`` otherwise
     reads_scenario: bool = False
     reads_truth: bool = False
     description: str = ""
+
+    @property
+    def blind(self) -> bool:
+        """A stage that neither drives the simulator nor evaluates: it learns, plans, or writes PDDL."""
+        return not (self.reads_scenario or self.reads_truth)
+
+    def parameters(self, spec: RunSpec) -> dict[str, Any]:
+        """The stage's parameters; a blind stage's are computed from what it may know only."""
+        return self.params(spec.known() if self.blind else spec)
+
+    def context(self, spec: RunSpec, params: dict[str, Any], inputs: dict[str, ArtifactRef]):
+        """The object the stage's ``run`` gets."""
+        if not self.blind:
+            return StageContext(stage=self, spec=spec, params=params, inputs=dict(inputs))
+        store = spec.store
+        hidden = {e.name for e in store.catalog if e.evaluation_only}
+        return BlindContext(self.name, params, spec.config, blind_loader(self.name, inputs, hidden, store.load))
 
     @property
     def outputs(self) -> list[str]:
@@ -141,13 +164,13 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
     missing = set(stage.inputs) - set(inputs)
     if missing:
         raise InputError(f"stage {stage.name}: inputs not given: {sorted(missing)}")
-    params = stage.params(spec)
+    params = stage.parameters(spec)
     key = stage.cache_key(spec, inputs, params)
     store = spec.store
     found = store.find_run(stage.name, key)
     if found is not None:
         return found, False
-    ctx = StageContext(stage=stage, spec=spec, params=params, inputs=dict(inputs))
+    ctx = stage.context(spec, params, inputs)
     for name in stage.inputs:
         if store.catalog[name].evaluation_only and not stage.reads_truth:
             raise PermissionError(f"stage {stage.name} may not read evaluation-only {name}")
@@ -173,7 +196,7 @@ def prefect_task(stage: Stage):
         spec: RunSpec = parameters["spec"]
         inputs: dict[str, ArtifactRef] = parameters["inputs"]
         try:
-            key = stage.cache_key(spec, inputs, stage.params(spec))
+            key = stage.cache_key(spec, inputs, stage.parameters(spec))
         except KnoxelError:
             return None
         scoped = hashlib.sha256(f"{Path(spec.data_dir).resolve()}|{key}".encode()).hexdigest()

@@ -1,13 +1,14 @@
 """Stage `clusters`: cluster knoxels checked against the relation prototypes (4.8)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from tasks._blind import BlindContext, Known
+from tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
+def params(known: Known) -> dict:
     return {}
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.learn.stages import clusters_table
 
     return {"clusters": clusters_table(ctx.load("knoxels"), ctx.load("projections"), ctx.load("memberships"))}

@@ -1,13 +1,14 @@
 """Stage `concepts`: ground kept clusters to symbols and words (4.9)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from tasks._blind import BlindContext, Known
+from tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
-    return spec.config.section_dict("learn")
+def params(known: Known) -> dict:
+    return known.config.section_dict("learn")
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.figures.concepts import concept_figure
     from knoxel.learn.grounding import ground_concepts
 

@@ -1,13 +1,14 @@
 """Stage `domain`: the PDDL2.1 world model (section 4.2), written once from its model."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from tasks._blind import BlindContext, Known
+from tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
-    return {"costs": spec.config.section_dict("planning")["costs"]}
+def params(known: Known) -> dict:
+    return {"costs": known.config.section_dict("planning")["costs"]}
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.planning.domain import domain_pddl
 
     return {"domain": domain_pddl(ctx.config.planning.costs)}

@@ -16,7 +16,7 @@ def params(spec: RunSpec) -> dict:
         "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
         "sim": spec.config.section_dict("sim"), "execution": spec.config.section_dict("execution"),
         "planning": spec.config.section_dict("planning"),  # replanning uses the planner
-        **problem_stage.params(spec),
+        **problem_stage.params(spec.known()),
     }
 
 

@@ -1,13 +1,14 @@
 """Stage `keyframes`: object manipulation units and key frames from the camera frames (4.5)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from tasks._blind import BlindContext, Known
+from tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
-    return spec.config.section_dict("keyframes")
+def params(known: Known) -> dict:
+    return known.config.section_dict("keyframes")
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.figures.speeds import speed_figure
     from knoxel.keyframes import extract_keyframes, object_speeds
 

@@ -1,15 +1,16 @@
 """Stage `knoxels`: one point in the conceptual space per key event (4.6-4.7)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from tasks._blind import BlindContext, Known
+from tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
+def params(known: Known) -> dict:
     # The workdesk origins are the virtual targets; they are known geometry, not perception.
-    top = spec.config.sim.desk_height
-    return {"desk_origins": {d.id: [d.xy[0], d.xy[1], top] for d in spec.scenario.desks}}
+    top = known.config.sim.desk_height
+    return {"desk_origins": {desk: [xy[0], xy[1], top] for desk, xy in known.desks}}
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.knoxels import build_knoxels
 
     origins = {k: tuple(v) for k, v in ctx.params["desk_origins"].items()}

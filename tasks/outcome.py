@@ -5,7 +5,7 @@ from tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
-    return problem_stage.params(spec)
+    return problem_stage.params(spec.known())
 
 
 def run(ctx: StageContext) -> dict:

@@ -2,14 +2,15 @@
 
 from knoxel.errors import StageError
 from tasks import problem as problem_stage
-from tasks._stage import RunSpec, Stage, StageContext
+from tasks._blind import BlindContext, Known
+from tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
-    return {**problem_stage.params(spec), "planning": spec.config.section_dict("planning")}
+def params(known: Known) -> dict:
+    return {**problem_stage.params(known), "planning": known.config.section_dict("planning")}
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.planning.planners import solve
 
     task = problem_stage.build(ctx)

@@ -1,20 +1,21 @@
 """Stage `problem`: the initial state from perception and one goal per concept (F3 or F4)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from tasks._blind import BlindContext, Known
+from tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
+def params(known: Known) -> dict:
     # Where the robot stands and where the desks are is the robot's own knowledge.
     return {
-        "name": spec.scenario.name,
-        "robot_desk": spec.scenario.reproduction.robot.desk,
-        "desk_origins": {d.id: list(d.xy) for d in spec.scenario.desks},
+        "name": known.name,
+        "robot_desk": known.robot_desk,
+        "desk_origins": {desk: list(xy) for desk, xy in known.desks},
         # the action costs are part of the written problem; the planner's choice and time limit are not
-        "costs": spec.config.section_dict("planning")["costs"],
+        "costs": known.config.section_dict("planning")["costs"],
     }
 
 
-def build(ctx: StageContext):
+def build(ctx: BlindContext):
     """The planning task of this run (also used by the plan stage: building it is cheap)."""
     from knoxel.planning.task import build_task
 
@@ -22,7 +23,7 @@ def build(ctx: StageContext):
                       desk_origins=ctx.params["desk_origins"], name=ctx.params["name"])
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     task = build(ctx)
     return {"problem": task.problem_pddl, "goals": task.goals_table}
 

@@ -1,13 +1,14 @@
 """Stage `projections`: search projections from concrete to general for clusters (4.7)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from tasks._blind import BlindContext, Known
+from tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
-    return spec.config.section_dict("learn")
+def params(known: Known) -> dict:
+    return known.config.section_dict("learn")
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.learn.stages import search_tables
 
     projections, memberships = search_tables(ctx.load("knoxels"), ctx.config.learn)
