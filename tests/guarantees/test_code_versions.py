@@ -13,10 +13,6 @@ from __future__ import annotations
 
 import dis
 import json
-import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -25,19 +21,7 @@ import yaml
 from tasks import ORDER, STAGES
 from knoxel.store import ArtifactRef
 from tests.conftest import ROOT
-
-PACKAGES = ("knoxel", "tasks", "flows", "schemas")
-
-
-def _copy_project(dest: Path) -> Path:
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    for name in PACKAGES:
-        shutil.copytree(ROOT / name, dest / name, symlinks=True, ignore=ignore)
-    for name in ("catalog.yaml", "pyproject.toml"):
-        shutil.copy2(ROOT / name, dest / name)
-    shutil.copytree(ROOT / "scenarios", dest / "scenarios")
-    return dest
-
+from tests.guarantees.copies import PACKAGES, copy_project, knoxel_in
 
 # ------------------------------------------------------------------ the test's own import graph
 def _file_of(name: str, root: Path) -> Path | None:
@@ -107,7 +91,7 @@ def _downstream(direct: set[str]) -> set[str]:
 # ------------------------------------------------------------------ the checks
 @pytest.fixture(scope="module")
 def project_copy(tmp_path_factory) -> Path:
-    return _copy_project(tmp_path_factory.mktemp("project"))
+    return copy_project(tmp_path_factory.mktemp("project"))
 
 
 def _keys(root: Path) -> dict[str, str]:
@@ -178,10 +162,7 @@ def test_no_hand_written_module_list_remains():
 
 
 def _run(root: Path, data: Path, until: str) -> dict[str, str]:
-    env = dict(os.environ, PYTHONPATH=str(root))
-    cmd = [sys.executable, "-c", "from knoxel.cli import app; app()", "run", "scenarios/experiment1.yaml",
-           "--data", str(data), "--until", until]
-    proc = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=600)
+    proc = knoxel_in(root, "run", "scenarios/experiment1.yaml", "--data", str(data), "--until", until)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     record = json.loads(max((data / "runs").glob("*.json"), key=lambda p: p.stat().st_mtime_ns).read_text())
     return {s["stage"]: s["state"] for s in record["stages"]}
