@@ -53,8 +53,9 @@ class RecordingSpec(RunSpec):
 def learn_recording(spec: RecordingSpec, pins: dict[str, ArtifactRef], until: str | None = None) -> Trace:
     """The learning stages on stored frames and objects (an imported recording)."""
     trace = Trace(spec, pinned=pins, until=until)
-    try:
-        learn_from_frames(trace)
-    finally:
-        spec.store.record_run(trace.record())
+    with spec.store.in_use():
+        try:
+            learn_from_frames(trace)
+        finally:
+            spec.store.record_run(trace.record())
     return trace

@@ -21,11 +21,12 @@ def _finish(trace: Trace) -> Trace:
 def run(spec: RunSpec, until: str | None = None) -> Trace:
     """The whole chain; with ``until``, stop after that stage."""
     trace = Trace(spec, until=until)
-    try:
-        reproduce_steps(learn_steps(trace))
-    finally:
-        _finish(trace)
-        publish_run(trace)  # never raises: a refused Prefect artifact is a warning
+    with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
+        try:
+            reproduce_steps(learn_steps(trace))
+        finally:
+            _finish(trace)
+            publish_run(trace)  # never raises: a refused Prefect artifact is a warning
     return trace
 
 
@@ -33,10 +34,11 @@ def run(spec: RunSpec, until: str | None = None) -> Trace:
 def stage(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
     """Run one stage on stored inputs: the pinned versions, else those of the latest run."""
     store = spec.store
-    refs: dict[str, ArtifactRef] = {i: store.current(i, pins.get(i)) for i in STAGES[name].inputs}
-    trace = Trace(spec, pinned=refs)
-    try:
-        trace.step(name)
-    finally:
-        _finish(trace)
+    with store.in_use():
+        refs: dict[str, ArtifactRef] = {i: store.current(i, pins.get(i)) for i in STAGES[name].inputs}
+        trace = Trace(spec, pinned=refs)
+        try:
+            trace.step(name)
+        finally:
+            _finish(trace)
     return trace

@@ -32,6 +32,12 @@ class ArtifactError(KnoxelError):
     exit_code = 3
 
 
+class StoreBusyError(KnoxelError):
+    """gc refused: a pipeline is running in the data dir and may need what gc would remove."""
+
+    exit_code = 1
+
+
 class StageError(KnoxelError):
     """A stage that ran and failed (a planner that found no plan, say)."""
 

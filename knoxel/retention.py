@@ -9,15 +9,16 @@ What is kept, with ``keep = N``:
   so a kept stage run stays whole and can still be served from the cache.
 
 Everything else among the complete versions and run records is removed, and so is debris:
-staging folders of processes that are gone, temporary run records, and reserved version
-folders without a manifest (a killed run's) older than ``DEBRIS_AGE`` seconds.
+staging folders whose lease says their writer is gone (``knoxel.store.staging_is_dead``: a
+writer on another host only once its lease expired), temporary run records, and reserved
+version folders without a manifest (a killed run's) older than ``DEBRIS_AGE`` seconds.
+Nothing is removed while a pipeline runs in the data dir (``apply_gc``).
 
 Removal is safe for concurrent readers: a version folder is first renamed out of its artifact
 folder into ``.staging/<pid>-gc<hex>/`` (one atomic rename: it vanishes from ``Store.versions``
 with its manifest and data together), and only then deleted. A reader that already opened
 the file keeps reading it; a gc killed half way leaves only staging debris, which the next
-``Store`` removes. A run in progress that pinned an old version gc removes will fail to load
-it: do not gc below the versions running work pins.
+``Store`` removes.
 """
 
 from __future__ import annotations
@@ -26,11 +27,10 @@ import json
 import os
 import shutil
 import time
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from knoxel.store import MANIFEST, RUNS, STAGING, ArtifactRef, Store, _pid_alive
+from knoxel.store import MANIFEST, RUNS, STAGING, ArtifactRef, Store, claim_staging, staging_is_dead
 
 DEBRIS_AGE = 60.0  # s: a reserved version folder without a manifest this old belongs to a killed run
 
@@ -143,10 +143,9 @@ def plan_gc(store: Store, keep: int, now: float | None = None) -> GcPlan:
     staging = store.root / STAGING
     if staging.is_dir():
         for d in sorted(staging.iterdir()):
-            pid = d.name.split("-", 1)[0]
-            dead = pid.isdigit() and not _pid_alive(int(pid))
-            if dead or (not pid.isdigit() and _age(d, now) > DEBRIS_AGE):
-                plan.removals.append(Removal("debris", d, _size(d), f"staging {d.name} of a process that is gone"))
+            why = staging_is_dead(d, now) if d.is_dir() else None
+            if why:
+                plan.removals.append(Removal("debris", d, _size(d), f"staging {d.name}: {why}"))
     rdir = store.root / RUNS
     if rdir.is_dir():
         for f in sorted(rdir.glob(".*.tmp")):
@@ -156,12 +155,24 @@ def plan_gc(store: Store, keep: int, now: float | None = None) -> GcPlan:
 
 
 def apply_gc(store: Store, plan: GcPlan) -> list[Removal]:
-    """Remove what ``plan`` lists: each rename out of place first, then delete; returns what went."""
-    trash = store.root / STAGING / f"{os.getpid()}-gc{uuid.uuid4().hex[:8]}"
-    trash.mkdir(parents=True, exist_ok=True)
+    """Remove what ``plan`` lists and still would list: each rename out of place first, then
+    delete; returns what went.
+
+    Holds the data dir exclusively (``Store.exclusive``): while a pipeline runs, gc removes
+    nothing and raises ``StoreBusyError``; while gc removes, a starting pipeline waits. The
+    plan is made again under the lock, and only what both plans list is removed, so a run
+    that finished after ``plan`` was made keeps what it used.
+    """
+    with store.exclusive():
+        again = {r.path for r in plan_gc(store, plan.keep).removals}
+        return _remove(store, [r for r in plan.removals if r.path in again])
+
+
+def _remove(store: Store, removals: list[Removal]) -> list[Removal]:
+    trash = claim_staging(store.root, tag="gc")
     done: list[Removal] = []
     try:
-        for k, r in enumerate(plan.removals):
+        for k, r in enumerate(removals):
             if not r.path.exists() and not r.path.is_symlink():
                 continue  # gone meanwhile (another gc, a store cleaning its staging)
             if r.path.parent == trash.parent and r.kind == "debris":

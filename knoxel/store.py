@@ -19,16 +19,19 @@ Versions are Kedro timestamps (``2026-12-13T02.20.58.744Z``), so they sort by ti
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import io
 import json
 import os
 import shutil
+import socket
 import time
 import uuid
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Iterator
 
 import pandas as pd
 import yaml
@@ -36,12 +39,16 @@ from kedro.io import DataCatalog
 from kedro.io.core import generate_timestamp
 from pydantic import BaseModel, ConfigDict
 
-from knoxel.errors import ArtifactError, InputError
+from knoxel.errors import ArtifactError, InputError, StoreBusyError
 
 CATALOG_PATH = Path(__file__).resolve().parent.parent / "catalog.yaml"
 MANIFEST = "manifest.json"
 STAGING = ".staging"
 RUNS = "runs"
+LEASE = "lease.json"      # in every staging folder: who writes there, and until when
+LEASE_SECONDS = 600.0     # a staging folder's lease; renewed on every file its writer stages
+LOCK = ".lock"            # pipelines hold it shared while they run, gc exclusively
+UNLEASED_AGE = 60.0       # s: a staging folder without a lease this old was never claimed (killed at birth)
 
 
 class ArtifactRef(BaseModel):
@@ -131,6 +138,48 @@ def _fsync_dir(path: Path) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+def _write_lease(folder: Path) -> None:
+    """Claim (or renew) ``folder`` for this process: host, process id and an expiry time."""
+    lease = {"host": socket.gethostname(), "pid": os.getpid(), "expires": time.time() + LEASE_SECONDS}
+    tmp = folder / f".{LEASE}.{uuid.uuid4().hex[:6]}"
+    tmp.write_text(json.dumps(lease))
+    os.replace(tmp, folder / LEASE)
+
+
+def claim_staging(root: Path, tag: str = "") -> Path:
+    """A new staging folder under ``root``, leased to this process (see ``staging_is_dead``)."""
+    folder = root / STAGING / f"{os.getpid()}-{tag}{uuid.uuid4().hex[:8]}"
+    folder.mkdir(parents=True)
+    _write_lease(folder)
+    return folder
+
+
+def staging_is_dead(folder: Path, now: float | None = None) -> str | None:
+    """Why ``folder`` (under ``.staging/``) is debris, or None while its writer may be alive.
+
+    A lease names its writer's host and process and expires: on this host a writer whose
+    process is gone is dead at once; a writer on another host (a shared data dir, a Dask
+    worker) is dead only when its lease has expired, since its process id means nothing here.
+    """
+    now = time.time() if now is None else now
+    try:
+        lease = json.loads((folder / LEASE).read_text())
+        host, pid, expires = str(lease["host"]), int(lease["pid"]), float(lease["expires"])
+    except FileNotFoundError:
+        try:
+            age = now - folder.lstat().st_mtime
+        except OSError:
+            return None
+        return f"no lease after {age:.0f} s" if age > UNLEASED_AGE else None
+    except (OSError, ValueError, KeyError, TypeError):
+        return "an unreadable lease"
+    if expires < now:
+        return f"its lease ({host}, process {pid}) expired"
+    if host == socket.gethostname() and not _pid_alive(pid):
+        return f"its writer (process {pid} on this host) is gone"
+    return None
 
 
 def _pid_alive(pid: int) -> bool:
@@ -252,12 +301,12 @@ class Store:
                 data.load()
             prepared[name] = data
 
-        staging = self.root / STAGING / f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
-        staging.mkdir(parents=True)
+        staging = claim_staging(self.root)
         try:
             files = {}
             for name, data in prepared.items():
                 entry = self.catalog[name]
+                _write_lease(staging)  # a long write keeps its lease
                 self._kedro(entry, staging, save_version="staged").save(name, data)
                 files[name] = staging / entry.kedro["filepath"] / "staged" / entry.filename
             version = self._reserve(list(prepared))
@@ -385,10 +434,40 @@ class Store:
         staging = self.root / STAGING
         if not staging.is_dir():
             return
+        now = time.time()
         for d in staging.iterdir():
-            pid = d.name.split("-", 1)[0]
-            if pid.isdigit() and not _pid_alive(int(pid)):
+            if d.is_dir() and staging_is_dead(d, now):
                 shutil.rmtree(d, ignore_errors=True)
+
+    # -- who may remove what ------------------------------------------------------------
+    # A running pipeline needs the versions it was served (cached ones may be old); gc needs
+    # the data dir to stand still while it decides what is old. flock(2) on DATA/.lock:
+    # shared for pipelines (any number at once), exclusive for gc.
+    @contextmanager
+    def in_use(self) -> Iterator[None]:
+        """Held by a running pipeline: gc waits for none and refuses while any holds it."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / LOCK, "a") as fh:
+            fcntl.flock(fh, fcntl.LOCK_SH)  # waits only while a gc is removing
+            try:
+                yield
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
+
+    @contextmanager
+    def exclusive(self) -> Iterator[None]:
+        """Held by gc; ``StoreBusyError`` at once when a pipeline is running in this data dir."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / LOCK, "a") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise StoreBusyError(f"{self.root}: a pipeline is running in this data dir; "
+                                     f"nothing was removed (try again when it has finished)") from None
+            try:
+                yield
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def refs_by_name(refs: Iterable[ArtifactRef]) -> dict[str, str]:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import os
+import socket
 import subprocess
 import sys
 import time
@@ -111,6 +113,10 @@ def test_debris_old_reserved_folders_and_dead_staging_go_young_ones_stay(store):
     (staging / "x").write_text("partial")
     live = store.root / ".staging" / f"{os.getpid()}-inflight"
     live.mkdir()
+    # each writer's lease (knoxel.store): this host, its process, not expired
+    for folder, pid in ((staging, int(dead.stdout)), (live, os.getpid())):
+        (folder / "lease.json").write_text(json.dumps({"host": socket.gethostname(), "pid": pid,
+                                                       "expires": time.time() + 600}))
     plan = plan_gc(store, keep=1)
     debris = {r.path for r in plan.removals if r.kind == "debris"}
     assert debris == {old, staging}
