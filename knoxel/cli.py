@@ -57,9 +57,11 @@ def _overrides(sets: Optional[list[str]]) -> dict[str, Any]:
 
 def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
     from knoxel.config import load_config
+    from knoxel.resources import scenario_file
     from knoxel.scenario import load_scenario
     from tasks import RunSpec
 
+    scenario = scenario_file(scenario)  # a shipped scenario by name, from any working folder
     load_scenario(scenario)  # a broken file stops here, before anything is written
     overrides = _overrides(sets)
     load_config(overrides)

@@ -1,9 +1,9 @@
 """Prefect's settings for knoxel, applied before Prefect is imported.
 
-By default Prefect runs on its embedded temporary server (SQLite), with its home inside the
-project (``.prefect/``, git-ignored), telemetry off and no network needed. When
-``PREFECT_API_URL`` is set, that server is used instead and none of this is changed but the
-home. Anything the user already set in the environment wins.
+By default Prefect runs on its embedded temporary server (SQLite), with its home from
+``prefect_home()``, telemetry off and no network needed. When ``PREFECT_API_URL`` is set,
+that server is used instead and none of this is changed but the home. Anything the user
+already set in the environment wins.
 """
 
 from __future__ import annotations
@@ -13,8 +13,23 @@ from pathlib import Path
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
+
+def prefect_home() -> Path:
+    """Where Prefect keeps its database and results: the one place this is decided.
+
+    In a source checkout (``pyproject.toml`` beside the package): ``.prefect/`` there
+    (git-ignored), so each checkout has its own. Installed (site-packages): a per-user
+    folder, ``$XDG_STATE_HOME/knoxel/prefect`` (default ``~/.local/state/knoxel/prefect``),
+    never inside the installation.
+    """
+    if (PROJECT_ROOT / "pyproject.toml").is_file() and (PROJECT_ROOT / "knoxel").is_dir():
+        return PROJECT_ROOT / ".prefect"
+    state = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
+    return Path(state) / "knoxel" / "prefect"
+
+
 DEFAULTS = {
-    "PREFECT_HOME": str(PROJECT_ROOT / ".prefect"),
+    "PREFECT_HOME": str(prefect_home()),
     "PREFECT_SERVER_ANALYTICS_ENABLED": "false",
     "PREFECT_SERVER_UI_ENABLED": "false",
     "PREFECT_CLOUD_ENABLE_ORCHESTRATION_TELEMETRY": "false",

@@ -41,7 +41,7 @@ from pydantic import BaseModel, ConfigDict
 
 from knoxel.errors import ArtifactError, InputError, StoreBusyError
 
-CATALOG_PATH = Path(__file__).resolve().parent.parent / "catalog.yaml"
+CATALOG_PATH = Path(__file__).resolve().parent / "catalog.yaml"  # package data (in the repo: a link to ../catalog.yaml)
 MANIFEST = "manifest.json"
 STAGING = ".staging"
 RUNS = "runs"

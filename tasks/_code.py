@@ -27,7 +27,9 @@ PROJECT_PACKAGES = ("knoxel", "tasks", "flows", "schemas")
 
 def project_root() -> Path:
     """The folder that holds the project's packages (the repo, or site-packages)."""
-    return Path(__file__).resolve().parent.parent
+    import knoxel
+
+    return Path(knoxel.__file__).resolve().parent.parent
 
 
 def module_file(name: str, root: Path) -> Path | None:
