@@ -74,7 +74,7 @@ def _runs(module: str, root: Path) -> set[Path]:
             followed.add(name)
             pkg = name if f.name == "__init__.py" else name.rpartition(".")[0]
             todo += [(n, True) for n in _bytecode_imports(f, pkg)]
-    return set(files.values())
+    return {f.resolve() for f in files.values()}  # tasks/ is also reached as knoxel/tasks/ (a link)
 
 
 def _downstream(direct: set[str]) -> set[str]:
@@ -106,10 +106,10 @@ def _edit(path: Path) -> bytes:
 
 
 def test_every_module_edit_reruns_exactly_the_stages_that_run_it(project_copy):
-    root = project_copy
+    root = project_copy.resolve()
     stage_files = {name: _runs(STAGES[name].run.__module__, root) for name in ORDER}
     base = _keys(root)
-    modules = sorted(p for pkg in PACKAGES for p in (root / pkg).rglob("*.py"))
+    modules = sorted({p.resolve() for pkg in PACKAGES for p in (root / pkg).rglob("*.py")})
     assert len(modules) > 60
     reached = 0
     for path in modules:
