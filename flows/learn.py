@@ -8,9 +8,9 @@ from typing import Any
 
 from prefect import flow
 
-from flows._trace import Trace
+from knoxel.flows._trace import Trace
 from knoxel.store import ArtifactRef
-from tasks import RunSpec
+from knoxel.tasks import RunSpec
 
 FROM_FRAMES = ("keyframes", "knoxels", "projections", "clusters", "concepts")
 
@@ -53,8 +53,9 @@ class RecordingSpec(RunSpec):
 def learn_recording(spec: RecordingSpec, pins: dict[str, ArtifactRef], until: str | None = None) -> Trace:
     """The learning stages on stored frames and objects (an imported recording)."""
     trace = Trace(spec, pinned=pins, until=until)
-    try:
-        learn_from_frames(trace)
-    finally:
-        spec.store.record_run(trace.record())
+    with spec.store.in_use():
+        try:
+            learn_from_frames(trace)
+        finally:
+            spec.store.record_run(trace.record())
     return trace

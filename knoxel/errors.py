@@ -32,6 +32,12 @@ class ArtifactError(KnoxelError):
     exit_code = 3
 
 
+class StoreBusyError(KnoxelError):
+    """gc refused: a pipeline is running in the data dir and may need what gc would remove."""
+
+    exit_code = 1
+
+
 class StageError(KnoxelError):
     """A stage that ran and failed (a planner that found no plan, say)."""
 
@@ -46,3 +52,9 @@ class GoalNotReached(KnoxelError):
     """A run whose learned goal does not hold, as the learning robot perceives the end, after all replans."""
 
     exit_code = 1
+
+
+class BlindfoldError(PermissionError):
+    """A stage that learns reached for what it may not know: the scenario (its ``expect``
+    block, the demonstration steps) or the simulator's true poses. Always a bug in the
+    stage, never the user's fault, so it is not a ``KnoxelError``."""

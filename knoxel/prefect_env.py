@@ -15,8 +15,17 @@ PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 
 def default_home() -> Path:
-    """Where Prefect's home (database, results, knoxel's server record) goes unless PREFECT_HOME is set."""
-    return PROJECT_ROOT / ".prefect"
+    """Where Prefect's home (database, results, knoxel's server record) goes unless PREFECT_HOME is set.
+
+    In a source checkout (``pyproject.toml`` beside the package): ``.prefect/`` there
+    (git-ignored), so each checkout has its own. Installed (site-packages): a per-user
+    folder, ``$XDG_STATE_HOME/knoxel/prefect`` (default ``~/.local/state/knoxel/prefect``),
+    never inside the installation.
+    """
+    if (PROJECT_ROOT / "pyproject.toml").is_file() and (PROJECT_ROOT / "knoxel").is_dir():
+        return PROJECT_ROOT / ".prefect"
+    state = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
+    return Path(state) / "knoxel" / "prefect"
 
 
 def prefect_home() -> Path:

@@ -4,7 +4,7 @@ from typing import Optional
 
 from pandera.typing import Series
 
-from schemas._base import Table, col
+from knoxel.schemas._base import Table, col
 
 
 class Goals(Table):

@@ -1,7 +1,8 @@
 """What every stage has in common: its declaration, its cache key, and its Prefect task.
 
 A stage is declared once (``Stage``): the artifacts it reads, the parameters it depends on,
-the modules whose code it runs, and a function ``run(ctx) -> {artifact: data}``. From that
+and a function ``run(ctx) -> {artifact: data}``; the code it runs is found from its module's
+imports (``tasks._code``), never listed by hand. From that
 declaration ``prefect_task`` makes one typed Prefect task that
 
 - takes a ``RunSpec`` and the ``ArtifactRef``s of its inputs (never DataFrames),
@@ -17,8 +18,6 @@ data dir is never run again, even if Prefect's own cache was wiped.
 from __future__ import annotations
 
 import hashlib
-import importlib
-import inspect
 import json
 import time
 import uuid
@@ -33,6 +32,8 @@ from knoxel.config import Config, load_config
 from knoxel.errors import InputError, KnoxelError
 from knoxel.scenario import Scenario, load_scenario
 from knoxel.store import ArtifactRef, Store
+from knoxel.tasks._blind import BlindContext, Known, blind_loader
+from knoxel.tasks._code import code_version
 
 
 class RunSpec(BaseModel):
@@ -57,14 +58,19 @@ class RunSpec(BaseModel):
     def store(self) -> Store:
         return Store(self.data_dir)
 
+    def known(self) -> Known:
+        """What a blind stage may know of this run (``tasks._blind``)."""
+        return Known.of(self.scenario, self.config)
+
 
 @dataclass
 class StageContext:
-    """What a stage's ``run`` sees: its parameters and its inputs, loaded on demand.
+    """What a sighted stage's ``run`` sees: its parameters and its inputs, loaded on demand.
 
-    Only stages declared ``reads_scenario`` (the demonstrator, the simulator, evaluation)
-    get the scenario; only ``reads_truth`` stages may load evaluation-only artifacts. The
-    learner's stages see artifacts and parameters, nothing else.
+    Only stages declared ``reads_scenario`` (the demonstrator, the simulator, the learning
+    robot's world) get the scenario; only ``reads_truth`` stages may load evaluation-only
+    artifacts. Every other stage is blind: it gets a ``BlindContext`` (``tasks._blind``),
+    which holds neither the spec nor the store.
     """
 
     stage: "Stage"
@@ -96,12 +102,28 @@ class Stage:
 
     name: str
     inputs: tuple[str, ...]
-    params: Callable[[RunSpec], dict[str, Any]]
-    run: Callable[[StageContext], dict[str, Any]]
-    code: tuple[str, ...] = ()  # modules whose source is part of the code version
+    params: Callable[[Any], dict[str, Any]]  # of a ``Known`` when blind, of the ``RunSpec`` otherwise
+    run: Callable[[Any], dict[str, Any]]     # of a ``BlindContext`` when blind, of a ``StageContext`` otherwise
     reads_scenario: bool = False
     reads_truth: bool = False
     description: str = ""
+
+    @property
+    def blind(self) -> bool:
+        """A stage that neither drives the simulator nor evaluates: it learns, plans, or writes PDDL."""
+        return not (self.reads_scenario or self.reads_truth)
+
+    def parameters(self, spec: RunSpec) -> dict[str, Any]:
+        """The stage's parameters; a blind stage's are computed from what it may know only."""
+        return self.params(spec.known() if self.blind else spec)
+
+    def context(self, spec: RunSpec, params: dict[str, Any], inputs: dict[str, ArtifactRef]):
+        """The object the stage's ``run`` gets."""
+        if not self.blind:
+            return StageContext(stage=self, spec=spec, params=params, inputs=dict(inputs))
+        store = spec.store
+        hidden = {e.name for e in store.catalog if e.evaluation_only}
+        return BlindContext(self.name, params, spec.config, blind_loader(self.name, inputs, hidden, store.load))
 
     @property
     def outputs(self) -> list[str]:
@@ -109,30 +131,24 @@ class Stage:
 
         return Catalog().written_by(self.name)
 
-    def code_version(self) -> str:
-        """A hash of the stage module's source and of the core modules it declares."""
-        return _source_hash((self.run.__module__, *self.code))
+    def code_version(self, root: Path | None = None) -> str:
+        """A hash of every project module the stage's module can execute (``tasks._code``);
+        ``root`` is the folder holding the project's packages (default: this one)."""
+        return code_version(self.run.__module__, root)
 
-    def cache_key(self, spec: RunSpec, inputs: dict[str, ArtifactRef], params: dict[str, Any]) -> str:
+    def cache_key(self, spec: RunSpec, inputs: dict[str, ArtifactRef], params: dict[str, Any],
+                  root: Path | None = None) -> str:
         blob = json.dumps(
             {
                 "stage": self.name,
                 "inputs": {k: v.version for k, v in sorted(inputs.items())},
                 "params": params,
-                "code": self.code_version(),
+                "code": self.code_version(root),
             },
             sort_keys=True,
             default=str,
         )
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
-
-
-@lru_cache(maxsize=None)
-def _source_hash(modules: tuple[str, ...]) -> str:
-    h = hashlib.sha256()
-    for name in modules:
-        h.update(Path(inspect.getfile(importlib.import_module(name))).read_bytes())
-    return h.hexdigest()[:16]
 
 
 class StageResult(BaseModel):
@@ -150,22 +166,23 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
     missing = set(stage.inputs) - set(inputs)
     if missing:
         raise InputError(f"stage {stage.name}: inputs not given: {sorted(missing)}")
-    params = stage.params(spec)
+    params = stage.parameters(spec)
     key = stage.cache_key(spec, inputs, params)
     store = spec.store
     found = store.find_run(stage.name, key)
     if found is not None:
         return found, False
-    ctx = StageContext(stage=stage, spec=spec, params=params, inputs=dict(inputs))
+    ctx = stage.context(spec, params, inputs)
     for name in stage.inputs:
         if store.catalog[name].evaluation_only and not stage.reads_truth:
             raise PermissionError(f"stage {stage.name} may not read evaluation-only {name}")
+    code = stage.code_version()  # the code as it was when the stage started
     started = time.time()
     outputs = stage.run(ctx)
     manifest = {
         "inputs": {k: v.version for k, v in inputs.items()},
         "params": params,
-        "code_version": stage.code_version(),
+        "code_version": code,
         "cache_key": key,
         "seconds": round(time.time() - started, 3),
         "scenario": spec.scenario_path,
@@ -183,7 +200,7 @@ def prefect_task(stage: Stage):
         spec: RunSpec = parameters["spec"]
         inputs: dict[str, ArtifactRef] = parameters["inputs"]
         try:
-            key = stage.cache_key(spec, inputs, stage.params(spec))
+            key = stage.cache_key(spec, inputs, stage.parameters(spec))
         except KnoxelError:
             return None
         scoped = hashlib.sha256(f"{Path(spec.data_dir).resolve()}|{key}".encode()).hexdigest()

@@ -1,6 +1,6 @@
 """Stage `camera`: what the simulated camera reports of the demonstrations (eq. 2 noise)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
@@ -16,6 +16,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="camera", inputs=("true_poses",), params=params, run=run, reads_truth=True,
-    code=("knoxel.sim.camera",),
     description="the simulated camera: true positions plus Gaussian noise per axis",
 )

@@ -5,8 +5,8 @@ effect did not happen it re-perceives and replans (the same planning code as sta
 """
 
 from knoxel.scenario import scenario_fingerprint
-from tasks import problem as problem_stage
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks import problem as problem_stage
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
@@ -16,7 +16,7 @@ def params(spec: RunSpec) -> dict:
         "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
         "sim": spec.config.section_dict("sim"), "execution": spec.config.section_dict("execution"),
         "planning": spec.config.section_dict("planning"),  # replanning uses the planner
-        **problem_stage.params(spec),
+        **problem_stage.params(spec.known()),
     }
 
 
@@ -51,8 +51,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="execute", inputs=("plan", "concepts"), params=params, run=run, reads_scenario=True,
-    code=("knoxel.execution.executor", "knoxel.execution.targets", "knoxel.execution.render", "knoxel.sim.body",
-          "knoxel.sim.robot", "knoxel.sim.arm", "knoxel.sim.base", "knoxel.sim.world",
-          "knoxel.sim.reproduction", "knoxel.planning.planners", "knoxel.planning.task"),
     description="the learning robot executes the plan, checking each effect by perception, replanning",
 )

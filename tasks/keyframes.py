@@ -1,13 +1,14 @@
 """Stage `keyframes`: object manipulation units and key frames from the camera frames (4.5)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
-    return spec.config.section_dict("keyframes")
+def params(known: Known) -> dict:
+    return known.config.section_dict("keyframes")
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.figures.speeds import speed_figure
     from knoxel.keyframes import extract_keyframes, object_speeds
 
@@ -20,6 +21,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="keyframes", inputs=("frames", "objects"), params=params, run=run,
-    code=("knoxel.keyframes", "knoxel.figures.speeds"),
     description="speeds, OMUs and key frames with averaged positions",
 )

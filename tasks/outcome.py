@@ -1,11 +1,11 @@
 """Stage `outcome`: the goal judged on the robot's final perception and on the simulator's truth."""
 
-from tasks import problem as problem_stage
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks import problem as problem_stage
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
-    return problem_stage.params(spec)
+    return problem_stage.params(spec.known())
 
 
 def run(ctx: StageContext) -> dict:
@@ -21,6 +21,5 @@ def run(ctx: StageContext) -> dict:
 STAGE = Stage(
     name="outcome", inputs=("final_scene", "final_truth", "concepts", "goals", "plan", "execution_log"),
     params=params, run=run, reads_truth=True,
-    code=("knoxel.outcome", "knoxel.planning.task", "knoxel.planning.goals", "knoxel.relations"),
     description="goal satisfied (perceived and true), relations, plan figures",
 )

@@ -1,15 +1,16 @@
 """Stage `plan`: a real planner through unified-planning; the plan is validated before it is kept."""
 
 from knoxel.errors import StageError
-from tasks import problem as problem_stage
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks import problem as problem_stage
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
-    return {**problem_stage.params(spec), "planning": spec.config.section_dict("planning")}
+def params(known: Known) -> dict:
+    return {**problem_stage.params(known), "planning": known.config.section_dict("planning")}
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.planning.planners import solve
 
     task = problem_stage.build(ctx)
@@ -20,6 +21,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="plan", inputs=("scene", "concepts", "problem", "domain"), params=params, run=run,
-    code=problem_stage.STAGE.code + ("knoxel.planning.planners", "tasks.problem"),
     description="plan with the chosen planner and validate the plan against domain and problem",
 )

@@ -1,13 +1,14 @@
 """Stage `projections`: search projections from concrete to general for clusters (4.7)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
-def params(spec: RunSpec) -> dict:
-    return spec.config.section_dict("learn")
+def params(known: Known) -> dict:
+    return known.config.section_dict("learn")
 
 
-def run(ctx: StageContext) -> dict:
+def run(ctx: BlindContext) -> dict:
     from knoxel.learn.stages import search_tables
 
     projections, memberships = search_tables(ctx.load("knoxels"), ctx.config.learn)
@@ -16,6 +17,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="projections", inputs=("knoxels",), params=params, run=run,
-    code=("knoxel.learn.projections", "knoxel.learn.clusters", "knoxel.learn.stages", "knoxel.relations", "knoxel.space"),
     description="the projection search: which projections yield clusters, and their members",
 )

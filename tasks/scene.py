@@ -1,7 +1,7 @@
 """Stage `scene`: the learning robot's first look at the new situation (reproduction)."""
 
 from knoxel.scenario import scenario_fingerprint
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
@@ -30,6 +30,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="scene", inputs=(), params=params, run=run, reads_scenario=True,
-    code=("knoxel.sim.reproduction", "knoxel.sim.world", "knoxel.sim.camera"),
     description="the learning robot perceives the reproduction scene",
 )

@@ -1,7 +1,7 @@
 """Stage `simulate`: the demonstrating robot acts out the scenario's demonstrations in pybullet."""
 
 from knoxel.scenario import scenario_fingerprint
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
@@ -23,7 +23,5 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="simulate", inputs=(), params=params, run=run, reads_scenario=True,
-    code=("knoxel.sim.demonstrate", "knoxel.sim.world", "knoxel.sim.robot", "knoxel.sim.arm",
-          "knoxel.sim.base", "knoxel.sim.params"),
     description="pybullet: the demonstrating robot carries out every demonstration step",
 )
