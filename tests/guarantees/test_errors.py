@@ -15,7 +15,7 @@ import pytest
 from knoxel.execution import ExecParams, execute_plan
 from knoxel.planning.errors import PlanningError
 from knoxel.scenario import load_scenario
-from knoxel.sim import build_reproduction
+from knoxel.sim import Body, build_reproduction
 from tests.conftest import SCENARIOS
 from tests.execution.plans import plan_table
 from tests.guarantees.copies import copy_project, knoxel_in
@@ -33,9 +33,9 @@ def test_a_bug_in_the_replanner_propagates_and_no_plan_is_an_expected_end():
 
     with build_reproduction(exp1) as world:
         with pytest.raises(AttributeError, match="no_such_column"):
-            execute_plan(world, world.robot, bad, buggy, ExecParams(), exp1.vision.sigma, 1)
+            execute_plan(Body(world, world.robot), bad, buggy, ExecParams(), exp1.vision.sigma, 1)
     with build_reproduction(exp1) as world:
-        result = execute_plan(world, world.robot, bad, no_plan, ExecParams(), exp1.vision.sigma, 1)
+        result = execute_plan(Body(world, world.robot), bad, no_plan, ExecParams(), exp1.vision.sigma, 1)
     assert not result.completed and "replan failed: PlanningError" in result.failure
 
 
