@@ -114,7 +114,23 @@ def run(label: str, scene, robot, origins, cs, planners, timeout: float, echo: b
 
 TARGET_SECONDS = 10.0  # a validated plan at 80 objects and 8 desks (issue 13)
 SCALING_HEADERS = ["objects", "desks", "default chain wall (s)", "planner", "proven optimal", "cost", "best known",
-                   "gap", "target"]
+                   "gap", "lower bound", "target"]
+
+
+def sorting_lower_bound(scene: pd.DataFrame, costs=None) -> float:
+    """A cost no plan of a ``sorting_scene`` can beat, computed from the scene alone.
+
+    Both pallets and the robot are on desk1 and the hand holds one object: every object put
+    into a pallet costs a pick and a place, and every one fetched from another desk a trip
+    there and back (two moves). The cheapest choice fetches only what desk1 cannot supply.
+    """
+    costs = costs or PlanningParams().costs
+    total = 0.0
+    for instance, shape in (("bright_pallet", "cube"), ("dark_pallet", "cylinder")):
+        cap = int(scene.loc[scene.instance_of == instance, "capacity"].iloc[0])
+        local = int(((scene["shape"] == shape) & (scene["desk"] == "desk1")).sum())
+        total += cap * (costs.pick + costs.place) + 2 * costs.move * max(0, cap - local)
+    return total
 
 
 def _cost(task, params) -> tuple[float | None, float, pd.DataFrame | None]:
@@ -142,12 +158,14 @@ def scaling(objects: list[int], desks: list[int], timeout: float, echo: bool = T
             best = min(found.values()) if found else None
             by = ",".join(k for k, v in found.items() if v == best)
             gap = "-" if cost is None or not best else f"{100 * (cost - best) / best:.0f}%"
+            bound = sorting_lower_bound(scene)
             target = "-" if (n, d) != (80, 8) else ("met" if cost is not None and wall <= TARGET_SECONDS else "MISSED") + \
                 f" (<= {TARGET_SECONDS:g} s)"
             row = dict(objects=n, desks=d, wall=f"{wall:.1f}", planner=plan.planner.iloc[0] if plan is not None else "failed",
                        optimal=str(bool(plan.optimal.iloc[0])) if plan is not None else "-",
                        cost=f"{cost:g}" if cost is not None else "-", best=f"{best:g} ({by})" if best else "-",
-                       gap=gap, target=target)
+                       gap=gap, bound=f"{bound:g}" + (f" (cost +{100 * (cost - bound) / bound:.0f}%)" if cost is not None else ""),
+                       target=target)
             if echo:
                 print(" | ".join(str(v) for v in row.values()), flush=True)
             out.append(row)

@@ -169,7 +169,7 @@ def scaling_rows(timeout: float) -> list[list[str]]:
     for r in bench_planners.scaling([10, 20, 40, 80], [2, 4, 8], timeout, echo=False):
         out.append(["planning chain (default)", f"{r['objects']} objects, {r['desks']} desks", "-", "-",
                      f"{r['wall']} s wall incl. validation, {r['planner']}, proven optimal {r['optimal']}, cost {r['cost']}, "
-                     f"best known {r['best']}, gap {r['gap']}" + (f"; target {r['target']}" if r["target"] != "-" else "")])
+                     f"best known {r['best']}, gap {r['gap']}, lower bound {r['bound']}" + (f"; target {r['target']}" if r["target"] != "-" else "")])
     return out
 
 
