@@ -117,6 +117,13 @@ def test_optimal_planner_out_of_budget_falls_back_to_a_validated_plan_not_marked
     assert plan.cost.sum() >= 136  # the optimum of this scene (test above)
 
 
+def test_fallback_stacks_experiment1_by_the_committed_goal(exp1_task):
+    # F3 with a chain (yellow on green, red on yellow): the committed goal keeps the chain
+    plan = Plan.validate(solve(exp1_task, PlanningParams(optimal_budget=0, timeout=120)))
+    assert set(plan.planner) == {"fast-downward"} and not plan.optimal.any()
+    _exp1_final(exp1_task, plan)
+
+
 def test_fallback_plans_a_scene_with_many_objects_over_four_desks():
     # 12 cubes and 12 cylinders over four desks, two pallets of 6 on the first: formula 4
     rows = [block(f"{('cube', 'cylinder')[i % 2]}_{i}", f"desk{i % 4 + 1}", 2.5 * (i % 4) - 0.45 + 0.09 * (i // 4), 0.28,
