@@ -113,7 +113,7 @@ def run(label: str, scene, robot, origins, cs, planners, timeout: float, echo: b
 
 
 TARGET_SECONDS = 10.0  # a validated plan at 80 objects and 8 desks (issue 13)
-SCALING_HEADERS = ["objects", "desks", "default chain wall (s)", "planner", "proven optimal", "cost", "best known",
+SCALING_HEADERS = ["objects", "desks", "default chain wall (cpu) s", "planner", "proven optimal", "cost", "best known",
                    "gap", "lower bound", "target"]
 
 
@@ -133,13 +133,22 @@ def sorting_lower_bound(scene: pd.DataFrame, costs=None) -> float:
     return total
 
 
-def _cost(task, params) -> tuple[float | None, float, pd.DataFrame | None]:
-    start = time.perf_counter()
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (the planners): on a shared
+    machine the wall time is this plus the time spent waiting for a core."""
+    import resource
+
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _cost(task, params) -> tuple[float | None, float, pd.DataFrame | None, float]:
+    start, cpu = time.perf_counter(), _cpu()
     try:
         plan = solve(task, params)
     except PlanningError:
-        return None, time.perf_counter() - start, None
-    return float(plan.cost.sum()), time.perf_counter() - start, plan
+        return None, time.perf_counter() - start, None, _cpu() - cpu
+    return float(plan.cost.sum()), time.perf_counter() - start, plan, _cpu() - cpu
 
 
 def scaling(objects: list[int], desks: list[int], timeout: float, echo: bool = True) -> list[dict]:
@@ -149,7 +158,7 @@ def scaling(objects: list[int], desks: list[int], timeout: float, echo: bool = T
         for d in desks:
             scene, robot, origins, cs = sorting_scene(n, d)
             task = build_task(scene, cs, robot, desk_origins=origins)
-            cost, wall, plan = _cost(task, PlanningParams())
+            cost, wall, plan, cpu = _cost(task, PlanningParams())
             known = {"default": cost}
             for planner in PLANNERS:
                 known[planner] = _cost(task, PlanningParams(planner=planner, timeout=timeout, fallback="none",
@@ -161,7 +170,7 @@ def scaling(objects: list[int], desks: list[int], timeout: float, echo: bool = T
             bound = sorting_lower_bound(scene)
             target = "-" if (n, d) != (80, 8) else ("met" if cost is not None and wall <= TARGET_SECONDS else "MISSED") + \
                 f" (<= {TARGET_SECONDS:g} s)"
-            row = dict(objects=n, desks=d, wall=f"{wall:.1f}", planner=plan.planner.iloc[0] if plan is not None else "failed",
+            row = dict(objects=n, desks=d, wall=f"{wall:.1f} (cpu {cpu:.1f})", planner=plan.planner.iloc[0] if plan is not None else "failed",
                        optimal=str(bool(plan.optimal.iloc[0])) if plan is not None else "-",
                        cost=f"{cost:g}" if cost is not None else "-", best=f"{best:g} ({by})" if best else "-",
                        gap=gap, bound=f"{bound:g}" + (f" (cost +{100 * (cost - bound) / bound:.0f}%)" if cost is not None else ""),
