@@ -123,6 +123,12 @@ def _locked(path: Path, how: int = fcntl.LOCK_EX):
 
 def is_supervisor(pid: int) -> bool:
     """``pid`` is alive and is a knoxel server (not a reused pid of something else)."""
+    if not Path("/proc/self").exists():  # no procfs (macOS): alive is the best we can know
+        try:
+            os.kill(pid, 0)
+        except OSError:
+            return False
+        return True
     try:
         cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
     except OSError:
