@@ -24,4 +24,5 @@ bench: $(BIN)/knoxel
 	$(BIN)/python benchmarks/run_all.py
 
 clean:
+	-test -x $(BIN)/knoxel && $(BIN)/knoxel server stop  # its home is about to go
 	rm -rf $(VENV) .prefect
