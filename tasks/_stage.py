@@ -174,12 +174,13 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
     for name in stage.inputs:
         if store.catalog[name].evaluation_only and not stage.reads_truth:
             raise PermissionError(f"stage {stage.name} may not read evaluation-only {name}")
+    code = stage.code_version()  # the code as it was when the stage started
     started = time.time()
     outputs = stage.run(ctx)
     manifest = {
         "inputs": {k: v.version for k, v in inputs.items()},
         "params": params,
-        "code_version": stage.code_version(),
+        "code_version": code,
         "cache_key": key,
         "seconds": round(time.time() - started, 3),
         "scenario": spec.scenario_path,
