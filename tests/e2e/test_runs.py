@@ -54,21 +54,32 @@ def test_experiment2_fills_both_pallets_from_both_desks(runs):
     assert log["observed"].all()
     picked_from = {args[1] for a, args in zip(plan.action, plan.arguments) if a.startswith("pick")}
     assert {"desk1", "desk2"} <= picked_from, plan
-    # by the simulator's truth: four objects of the right shape inside each pallet
-    from knoxel.relations import classify, relation_features
+    # by the simulator's truth, with the test's own geometry (not knoxel.relations): four
+    # objects of the right shape inside each pallet
+    from tests.guarantees.test_outcome import inside as own_inside
 
-    t = truth.set_index("object_id")
+    rows = {row.object_id: row for row in truth.itertuples()}
     for pallet, shape in (("bright_pallet_a", "cube"), ("dark_pallet_b", "cylinder")):
-        inside = []
-        for oid, row in t.iterrows():
-            if row["shape"] == "pallet":
-                continue
-            f = relation_features([row.x, row.y, row.z], [row.size_x, row.size_y, row.size_z],
-                                  [t.loc[pallet].x, t.loc[pallet].y, t.loc[pallet].z],
-                                  [t.loc[pallet].size_x, t.loc[pallet].size_y, t.loc[pallet].size_z])
-            if classify(f)[0][0] == "in":
-                inside.append(row["shape"])
+        inside = [row.shape for row in rows.values() if row.shape != "pallet" and own_inside(row, rows[pallet])]
         assert inside == [shape] * 4, (pallet, inside)
+
+
+@pytest.mark.parametrize("name", ["experiment1", "experiment2"])
+def test_true_final_relations_match_the_tests_own_geometry(runs, name):
+    """The outcome's count of true relations of the learned kinds, recomputed from the true
+    poses and the objects' extents by the test's own geometry."""
+    from tests.guarantees.test_outcome import relations
+
+    data, r = runs[name]
+    assert r.returncode == 0, r.stderr
+    store = Store(data)
+    truth = store.load(store.current("final_truth"))
+    outcome = json.loads(knoxel_cli("show", "outcome", "--data", data, "--json").stdout)
+    kinds = set(store.load(store.current("concepts"))["relation"])
+    own = set().union(*(relations(truth, kind) for kind in kinds))
+    assert outcome["relations_truth"] == len(own), (sorted(own), outcome)
+    expected = load_scenario(SCENARIOS / f"{name}.yaml").reproduction.expect.relations
+    assert len(own) == expected
 
 
 def test_rerun_is_cached_end_to_end(runs):
