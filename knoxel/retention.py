@@ -30,6 +30,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from knoxel.errors import ArtifactError
 from knoxel.store import MANIFEST, RUNS, STAGING, ArtifactRef, Store, claim_staging, staging_is_dead
 
 DEBRIS_AGE = 60.0  # s: a reserved version folder without a manifest this old belongs to a killed run
@@ -119,7 +120,7 @@ def plan_gc(store: Store, keep: int, now: float | None = None) -> GcPlan:
         kept.add((n, v))
         try:
             m = store.manifest(ArtifactRef(name=n, version=v))
-        except Exception:  # noqa: BLE001 - an unreadable manifest keeps only itself
+        except ArtifactError:  # an unreadable manifest keeps only itself
             continue
         wanted.extend((i, iv) for i, iv in (m.get("inputs") or {}).items() if isinstance(iv, str))
         wanted.extend((o, v) for o in (m.get("outputs") or []))
