@@ -4,10 +4,12 @@ The code version of a stage is a hash of the source of every project module its 
 module can execute: the closure of its project imports (at any depth, also the imports
 inside functions, which is where stages import the core), together with the ``__init__``
 of every package on the way (importing ``knoxel.sim.camera`` executes ``knoxel/sim/__init__.py``).
-A package passed through on the way to one of its modules counts with its own source, but
-what *it* imports is not followed: those modules are only executed to define names the
-stage never uses (``knoxel.config`` imports ``knoxel.execution.params``; the executor,
-which ``knoxel/execution/__init__.py`` imports, is not code the simulator runs). A package
+A package passed through on the way to one of its modules counts with its own source and
+with the modules its own top-level code calls into (``knoxel/sim/__init__.py`` calls
+``knoxel.sim._quiet``), but its mere re-exports are not followed: those modules are only
+executed to define names the stage never uses (``knoxel.config`` imports
+``knoxel.execution.params``; the executor, which ``knoxel/execution/__init__.py`` re-exports,
+is not code the simulator runs). A package
 imported by name (``from knoxel.sim import build_reproduction``) is followed like a module.
 Imports are read statically (``ast``), so an edit to any module a stage can reach changes the
 stage's cache key, and an edit anywhere else does not.
@@ -52,15 +54,54 @@ def _imported_names(path: Path, mtime_ns: int, size: int, package: str) -> tuple
         if isinstance(node, ast.Import):
             names.extend(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                parts = package.split(".")
-                base = ".".join(parts[: len(parts) - node.level + 1])
-                base = f"{base}.{node.module}" if node.module else base
-            else:
-                base = node.module or ""
+            base = _base(node, package)
             names.append(base)
             # `from pkg import sub` may import the submodule pkg.sub
             names.extend(f"{base}.{alias.name}" for alias in node.names if alias.name != "*")
+    return tuple(names)
+
+
+def _base(node: ast.ImportFrom, package: str) -> str:
+    if not node.level:
+        return node.module or ""
+    parts = package.split(".")
+    base = ".".join(parts[: len(parts) - node.level + 1])
+    return f"{base}.{node.module}" if node.module else base
+
+
+def _executed_names(tree: ast.Module) -> set[str]:
+    """Names the module's own top-level code uses when it is imported (function bodies run
+    only when called; decorators, defaults, class bodies and comprehensions run at import)."""
+    used: set[str] = set()
+    todo: list[ast.AST] = [n for n in tree.body if not isinstance(n, (ast.Import, ast.ImportFrom))]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+            todo.extend(getattr(node, "decorator_list", []))
+            todo.extend(node.args.defaults + [d for d in node.args.kw_defaults if d is not None])
+            continue
+        if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Load):
+            used.add(node.id)
+        todo.extend(ast.iter_child_nodes(node))
+    return used
+
+
+@lru_cache(maxsize=4096)
+def _imports_run_at_import(path: Path, mtime_ns: int, size: int, package: str) -> tuple[str, ...]:
+    """The modules whose names ``path``'s top-level code uses: what a package passed through
+    on the way to one of its modules really executes (``knoxel/sim/__init__.py`` calls
+    ``import_pybullet_quietly`` from ``knoxel.sim._quiet``)."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    used = _executed_names(tree)
+    names: list[str] = []
+    for node in tree.body:
+        if isinstance(node, ast.Import):
+            names.extend(a.name for a in node.names if (a.asname or a.name.split(".")[0]) in used)
+        elif isinstance(node, ast.ImportFrom):
+            base = _base(node, package)
+            for a in node.names:
+                if (a.asname or a.name) in used:
+                    names.extend((base, f"{base}.{a.name}"))
     return tuple(names)
 
 
@@ -84,11 +125,13 @@ def module_closure(module: str, root: Path | None = None) -> dict[str, Path]:
             continue
         found[name] = path
         todo.extend((parent, False) for parent in _parents(name))
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        st = path.stat()
         if follow:
             followed.add(name)
-            package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-            st = path.stat()
             todo.extend((imported, True) for imported in _imported_names(path, st.st_mtime_ns, st.st_size, package))
+        else:  # passed through: only what its own top-level code calls into
+            todo.extend((imported, True) for imported in _imports_run_at_import(path, st.st_mtime_ns, st.st_size, package))
     return found
 
 

@@ -5,13 +5,15 @@ the product's own cache-key computation on that copy, that exactly the stages th
 the module, and the stages downstream of them, would rerun. "Can run" is computed here
 independently of the product: from the compiled bytecode's IMPORT_NAME instructions (the
 product reads the source's ``ast``), with the same rule for packages (a package passed
-through on the way to a module contributes its own ``__init__``, not what it imports).
+through on the way to a module contributes its own ``__init__`` and the modules whose names
+its top-level code loads, not its mere re-exports).
 One real ``knoxel run`` on the copy checks the wiring end to end.
 """
 
 from __future__ import annotations
 
 import dis
+import inspect
 import json
 from pathlib import Path
 
@@ -57,6 +59,40 @@ def _bytecode_imports(path: Path, package: str) -> set[str]:
     return found
 
 
+def _resolve(name: str, level: int, package: str) -> str:
+    if not level:
+        return name
+    parent = package.rsplit(".", level - 1)[0] if level > 1 else package
+    return f"{parent}.{name}" if name else parent
+
+
+COMPREHENSIONS = ("<listcomp>", "<dictcomp>", "<setcomp>", "<genexpr>")
+
+
+def _bytecode_run_at_import(path: Path, package: str) -> set[str]:
+    """Modules whose imported names the module's top-level code (and its class bodies and
+    comprehensions, which run at import; not function bodies) loads."""
+    top = compile(path.read_text(), str(path), "exec")
+    bound: dict[str, set[str]] = {}
+    instrs = list(dis.get_instructions(top))
+    module = None
+    for i, ins in enumerate(instrs):
+        if ins.opname == "IMPORT_NAME":
+            module = _resolve(ins.argval, instrs[i - 2].argval, package)
+            if i + 1 < len(instrs) and instrs[i + 1].opname == "STORE_NAME":  # import a.b (binds a)
+                bound.setdefault(instrs[i + 1].argval, set()).add(module)
+        elif ins.opname == "IMPORT_FROM" and instrs[i + 1].opname == "STORE_NAME":
+            bound.setdefault(instrs[i + 1].argval, set()).update({module, f"{module}.{ins.argval}"})
+    used: set[str] = set()
+    todo = [top]
+    while todo:
+        code = todo.pop()
+        used |= {ins.argval for ins in dis.get_instructions(code) if ins.opname in ("LOAD_NAME", "LOAD_GLOBAL")}
+        todo += [c for c in code.co_consts if hasattr(c, "co_code")
+                 and (not c.co_flags & inspect.CO_OPTIMIZED or c.co_name in COMPREHENSIONS)]
+    return {m for name in used for m in bound.get(name, ())}
+
+
 def _runs(module: str, root: Path) -> set[Path]:
     """Files of the project modules ``module`` can execute."""
     files: dict[str, Path] = {}
@@ -70,10 +106,12 @@ def _runs(module: str, root: Path) -> set[Path]:
         files[name] = f
         parts = name.split(".")
         todo += [(".".join(parts[:k]), False) for k in range(1, len(parts))]
+        pkg = name if f.name == "__init__.py" else name.rpartition(".")[0]
         if follow:
             followed.add(name)
-            pkg = name if f.name == "__init__.py" else name.rpartition(".")[0]
             todo += [(n, True) for n in _bytecode_imports(f, pkg)]
+        else:  # a package passed through: what its own top-level code uses
+            todo += [(n, True) for n in _bytecode_run_at_import(f, pkg)]
     return {f.resolve() for f in files.values()}  # tasks/ is also reached as knoxel/tasks/ (a link)
 
 
@@ -138,6 +176,7 @@ TABLE = {
                             "outcome"},
     "knoxel/sim/robot.py": {"simulate", "scene", "execute"},
     "knoxel/outcome.py": {"outcome"},
+    "knoxel/sim/_quiet.py": set(ORDER),  # every stage imports knoxel.sim.params (config), whose package calls it
     "knoxel/learn/words.py": {"concepts"},
     "knoxel/cli.py": set(),
     "knoxel/report/html.py": set(),
