@@ -6,7 +6,7 @@ import time
 
 from knoxel.errors import KnoxelError, StageError
 from knoxel.store import ArtifactRef
-from tasks import STAGES, TASKS, RunSpec, StageResult
+from knoxel.tasks import STAGES, TASKS, RunSpec, StageResult
 
 
 class Trace:

@@ -8,9 +8,9 @@ from typing import Any
 
 from prefect import flow
 
-from flows._trace import Trace
+from knoxel.flows._trace import Trace
 from knoxel.store import ArtifactRef
-from tasks import RunSpec
+from knoxel.tasks import RunSpec
 
 FROM_FRAMES = ("keyframes", "knoxels", "projections", "clusters", "concepts")
 

@@ -2,7 +2,7 @@
 
 from prefect import flow
 
-from flows._trace import Trace
+from knoxel.flows._trace import Trace
 
 
 def reproduce_steps(trace: Trace) -> Trace:

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from prefect import flow
 
-from flows._trace import Trace
-from flows.learn import learn_steps
-from flows.publish import publish_run
-from flows.reproduce import reproduce_steps
+from knoxel.flows._trace import Trace
+from knoxel.flows.learn import learn_steps
+from knoxel.flows.publish import publish_run
+from knoxel.flows.reproduce import reproduce_steps
 from knoxel.store import ArtifactRef
-from tasks import STAGES, RunSpec
+from knoxel.tasks import STAGES, RunSpec
 
 
 def _finish(trace: Trace) -> Trace:

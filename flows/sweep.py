@@ -39,7 +39,7 @@ from prefect.cache_policies import NO_CACHE
 from knoxel import sweep as helpers
 from knoxel.errors import InputError
 from knoxel.store import ArtifactRef, Store
-from tasks import RunSpec
+from knoxel.tasks import RunSpec
 
 # Dask's own INFO lines (scheduler, nanny, worker start and stop) would drown knoxel's table;
 # set here, before distributed is imported, and inherited by local worker processes.
@@ -125,7 +125,7 @@ def judge_run(spec: RunSpec, name: str, trace=None, error: str = "", seconds: fl
       retries=0)
 def sweep_run(spec: RunSpec, name: str) -> dict[str, Any]:
     """One full run of the sweep, judged; never raises for a failing run (the row has the error)."""
-    from flows.run import run as run_flow
+    from knoxel.flows.run import run as run_flow
 
     started = time.time()
     records_before = len(Store(spec.data_dir).runs())

@@ -59,7 +59,7 @@ def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
     from knoxel.config import load_config
     from knoxel.resources import scenario_file
     from knoxel.scenario import load_scenario
-    from tasks import RunSpec
+    from knoxel.tasks import RunSpec
 
     scenario = scenario_file(scenario)  # a shipped scenario by name, from any working folder
     load_scenario(scenario)  # a broken file stops here, before anything is written
@@ -91,12 +91,12 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
         debug: bool = DEBUG) -> None:
     """Run the whole chain for SCENARIO: simulate, learn, plan, execute, check."""
     try:
-        from tasks import ORDER
+        from knoxel.tasks import ORDER
 
         if until is not None and until not in ORDER:
             raise InputError(f"--until {until}: unknown stage; stages: {', '.join(ORDER)}")
         spec = _spec(scenario, data, set_)
-        from flows.run import run as run_flow
+        from knoxel.flows.run import run as run_flow
 
         trace = run_flow(spec, until)
         out.print(_stage_table(trace, f"knoxel run {scenario}  (data: {data})"))
@@ -114,7 +114,7 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
           set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
     """Run one stage alone on stored inputs (those of the latest run, or pinned ones)."""
     try:
-        from tasks import STAGES
+        from knoxel.tasks import STAGES
 
         if name not in STAGES:
             raise InputError(f"unknown stage {name!r}; stages: {', '.join(STAGES)}")
@@ -128,7 +128,7 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
             pins[art] = v
         for art in STAGES[name].inputs:  # a missing or unknown version fails here, before any flow run
             spec.store.current(art, pins.get(art))
-        from flows.run import stage as stage_flow
+        from knoxel.flows.run import stage as stage_flow
 
         trace = stage_flow(spec, name, pins)
         out.print(_stage_table(trace, f"knoxel stage {name}  (data: {data})"))
@@ -225,7 +225,7 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), dat
             spec = _spec(scenario, data, set_)
             target = Path(data) / spec.scenario.name
             spec = spec.model_copy(update={"data_dir": str(target)})
-            from flows.run import run as run_flow
+            from knoxel.flows.run import run as run_flow
 
             started = time.time()
             trace = run_flow(spec)

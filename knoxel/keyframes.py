@@ -65,8 +65,8 @@ from pandera.typing import Series
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from statsmodels.nonparametric.smoothers_lowess import lowess
 
-from schemas import Frames, Keyframes, Omus
-from schemas._base import Table, col
+from knoxel.schemas import Frames, Keyframes, Omus
+from knoxel.schemas._base import Table, col
 
 AXES = ("x", "y", "z")
 

@@ -30,8 +30,8 @@ import pandas as pd
 
 from knoxel.colour import ground_colour, rgb_to_hsv
 from knoxel.relations import relation_features
-from schemas import Keyframes, Knoxels, Objects
-from schemas.knoxels import ORIGIN, RELATION_DIMENSIONS
+from knoxel.schemas import Keyframes, Knoxels, Objects
+from knoxel.schemas.knoxels import ORIGIN, RELATION_DIMENSIONS
 
 DEFAULT_DESK_TOP_Z = 0.75
 

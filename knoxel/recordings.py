@@ -250,7 +250,7 @@ def check_frames(raw: pd.DataFrame, recording: Recording, path: str | Path, obje
                                  f"{out[c].iloc[i]:g}{unit} after {prev:g}{unit}")
     out = out.sort_values(["demo", "frame"], kind="stable").reset_index(drop=True)
     try:
-        from schemas import Frames
+        from knoxel.schemas import Frames
 
         return Frames.validate(out)
     except Exception as e:  # noqa: BLE001 - pandera's message, first line

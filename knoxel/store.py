@@ -420,7 +420,7 @@ class Store:
     @staticmethod
     def _validate(entry: Entry, df: Any, what: str) -> pd.DataFrame:
         import pandera.errors
-        from schemas import SCHEMAS
+        from knoxel.schemas import SCHEMAS
 
         if not isinstance(df, pd.DataFrame):
             raise ArtifactError(f"{what}: expected a table, got {type(df).__name__}")

@@ -4,15 +4,15 @@
 against its schema when a stage writes it and again when any stage reads it.
 """
 
-from schemas.frames import Frames, TruePoses
-from schemas.objects import Objects, Scene
-from schemas.demo_steps import DemoSteps
-from schemas.keyframes import Keyframes, Omus
-from schemas.knoxels import Knoxels, PROPERTIES, RELATION_DIMENSIONS
-from schemas.learning import Projections, Memberships, Clusters, Concepts
-from schemas.planning import Goals, Plan
-from schemas.execution import ExecutionLog
-from schemas.sweep import Sweep
+from knoxel.schemas.frames import Frames, TruePoses
+from knoxel.schemas.objects import Objects, Scene
+from knoxel.schemas.demo_steps import DemoSteps
+from knoxel.schemas.keyframes import Keyframes, Omus
+from knoxel.schemas.knoxels import Knoxels, PROPERTIES, RELATION_DIMENSIONS
+from knoxel.schemas.learning import Projections, Memberships, Clusters, Concepts
+from knoxel.schemas.planning import Goals, Plan
+from knoxel.schemas.execution import ExecutionLog
+from knoxel.schemas.sweep import Sweep
 
 SCHEMAS = {
     "frames": Frames,

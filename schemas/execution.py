@@ -2,7 +2,7 @@
 
 from pandera.typing import Series
 
-from schemas._base import Table, col
+from knoxel.schemas._base import Table, col
 
 
 class ExecutionLog(Table):

@@ -10,7 +10,7 @@ differ; see ``knoxel.space``.
 
 from pandera.typing import Series
 
-from schemas._base import Table, col
+from knoxel.schemas._base import Table, col
 
 PROPERTIES = ["color", "shape", "instance_of"]
 RELATION_DIMENSIONS = ["dx", "dy", "dz", "gap_z", "ix", "iy", "iz"]

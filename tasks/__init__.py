@@ -5,7 +5,7 @@
 
 from importlib import import_module
 
-from tasks._stage import RunSpec, Stage, StageResult, prefect_task
+from knoxel.tasks._stage import RunSpec, Stage, StageResult, prefect_task
 
 ORDER = [
     "simulate", "camera", "keyframes", "knoxels",      # demonstrations -> key events
@@ -16,7 +16,7 @@ ORDER = [
 
 # A missing or broken stage module is an error here: a pipeline that silently ran fewer
 # stages could report success.
-STAGES: dict[str, Stage] = {name: import_module(f"tasks.{name}").STAGE for name in ORDER}
+STAGES: dict[str, Stage] = {name: import_module(f"knoxel.tasks.{name}").STAGE for name in ORDER}
 
 TASKS = {name: prefect_task(stage) for name, stage in STAGES.items()}
 

@@ -32,8 +32,8 @@ from knoxel.config import Config, load_config
 from knoxel.errors import InputError, KnoxelError
 from knoxel.scenario import Scenario, load_scenario
 from knoxel.store import ArtifactRef, Store
-from tasks._blind import BlindContext, Known, blind_loader
-from tasks._code import code_version
+from knoxel.tasks._blind import BlindContext, Known, blind_loader
+from knoxel.tasks._code import code_version
 
 
 class RunSpec(BaseModel):

@@ -1,6 +1,6 @@
 """Stage `camera`: what the simulated camera reports of the demonstrations (eq. 2 noise)."""
 
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:

@@ -1,7 +1,7 @@
 """Stage `clusters`: cluster knoxels checked against the relation prototypes (4.8)."""
 
-from tasks._blind import BlindContext, Known
-from tasks._stage import Stage
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
 def params(known: Known) -> dict:

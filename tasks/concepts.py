@@ -1,7 +1,7 @@
 """Stage `concepts`: ground kept clusters to symbols and words (4.9)."""
 
-from tasks._blind import BlindContext, Known
-from tasks._stage import Stage
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
 def params(known: Known) -> dict:

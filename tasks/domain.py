@@ -1,7 +1,7 @@
 """Stage `domain`: the PDDL2.1 world model (section 4.2), written once from its model."""
 
-from tasks._blind import BlindContext, Known
-from tasks._stage import Stage
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
 def params(known: Known) -> dict:

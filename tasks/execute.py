@@ -5,8 +5,8 @@ effect did not happen it re-perceives and replans (the same planning code as sta
 """
 
 from knoxel.scenario import scenario_fingerprint
-from tasks import problem as problem_stage
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks import problem as problem_stage
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:

@@ -1,7 +1,7 @@
 """Stage `keyframes`: object manipulation units and key frames from the camera frames (4.5)."""
 
-from tasks._blind import BlindContext, Known
-from tasks._stage import Stage
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
 def params(known: Known) -> dict:

@@ -1,7 +1,7 @@
 """Stage `outcome`: the goal judged on the robot's final perception and on the simulator's truth."""
 
-from tasks import problem as problem_stage
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks import problem as problem_stage
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:

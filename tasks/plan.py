@@ -1,9 +1,9 @@
 """Stage `plan`: a real planner through unified-planning; the plan is validated before it is kept."""
 
 from knoxel.errors import StageError
-from tasks import problem as problem_stage
-from tasks._blind import BlindContext, Known
-from tasks._stage import Stage
+from knoxel.tasks import problem as problem_stage
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
 def params(known: Known) -> dict:

@@ -1,7 +1,7 @@
 """Stage `problem`: the initial state from perception and one goal per concept (F3 or F4)."""
 
-from tasks._blind import BlindContext, Known
-from tasks._stage import Stage
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
 def params(known: Known) -> dict:

@@ -1,7 +1,7 @@
 """Stage `projections`: search projections from concrete to general for clusters (4.7)."""
 
-from tasks._blind import BlindContext, Known
-from tasks._stage import Stage
+from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._stage import Stage
 
 
 def params(known: Known) -> dict:

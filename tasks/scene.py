@@ -1,7 +1,7 @@
 """Stage `scene`: the learning robot's first look at the new situation (reproduction)."""
 
 from knoxel.scenario import scenario_fingerprint
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:

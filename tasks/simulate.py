@@ -1,7 +1,7 @@
 """Stage `simulate`: the demonstrating robot acts out the scenario's demonstrations in pybullet."""
 
 from knoxel.scenario import scenario_fingerprint
-from tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:

@@ -60,7 +60,7 @@ def learn(data: Path = _DATA,
     """Run the learning stages (keyframes -> concepts) on the current frames and objects."""
     cli = _cli()
     try:
-        from flows.learn import FROM_FRAMES
+        from knoxel.flows.learn import FROM_FRAMES
 
         if until is not None and until not in FROM_FRAMES:
             raise InputError(f"--until {until}: not a learning stage; they are: {', '.join(FROM_FRAMES)}")
@@ -83,7 +83,7 @@ def learn(data: Path = _DATA,
         if height is not None:
             overrides.setdefault("sim.desk_height", height)
         load_config(overrides)
-        from flows.learn import RecordingSpec, learn_recording
+        from knoxel.flows.learn import RecordingSpec, learn_recording
 
         spec = RecordingSpec(scenario_path=f"(recording {refs['frames']}, {refs['objects']})",
                                        data_dir=str(data), overrides=overrides, desks=desks)

@@ -29,7 +29,7 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
     from knoxel.cli import _overrides
     from knoxel.errors import InputError
 
-    from flows.sweep import plan_runs
+    from knoxel.flows.sweep import plan_runs
 
     helpers.check_runner(runner, address)
     if runner == "dask":
@@ -79,7 +79,7 @@ def register(app: typer.Typer) -> None:
         """Run each SCENARIO for each seed (DATA/<scenario>/seed-<n>), judge each run, print the pass rates."""
         try:
             params = _inputs(scenarios, seeds, data, runner, address, set_)
-            from flows.sweep import sweep as sweep_flow
+            from knoxel.flows.sweep import sweep as sweep_flow
             from knoxel.sweep import pass_rate_lines
 
             df = sweep_flow(**params)
@@ -114,7 +114,7 @@ def register(app: typer.Typer) -> None:
             params = _inputs(scenarios, seeds, data, runner, address, set_)
             from prefect.types.entrypoint import EntrypointType
 
-            from flows.sweep import sweep as sweep_flow
+            from knoxel.flows.sweep import sweep as sweep_flow
 
             # The module path (flows.sweep.sweep) imports from anywhere: the project is installed.
             sweep_flow.serve(name=name, cron=cron, parameters=params, entrypoint_type=EntrypointType.MODULE_PATH,

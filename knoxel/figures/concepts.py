@@ -21,7 +21,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.patches import Ellipse  # noqa: E402
 
 from knoxel.relations import PROTOTYPES  # noqa: E402
-from schemas.knoxels import ORIGIN, PROPERTIES  # noqa: E402
+from knoxel.schemas.knoxels import ORIGIN, PROPERTIES  # noqa: E402
 
 VIEWS = {"on": ("dx", "gap_z"), "in": ("ix", "iz"), "at": ("dx", "dy")}
 

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from knoxel.keyframes import KeyframeParams, Speeds  # noqa: E402
-from schemas import Omus  # noqa: E402
+from knoxel.schemas import Omus  # noqa: E402
 
 
 def speed_figure(speeds: pd.DataFrame, omus: pd.DataFrame, params: KeyframeParams | None = None) -> bytes:

@@ -20,7 +20,7 @@ from knoxel.learn.clusters import cluster_tables
 from knoxel.learn.grounding import ground_concepts
 from knoxel.learn.params import LearnParams
 from knoxel.learn.projections import SearchResult, exhaustive_search, search_projections
-from schemas.knoxels import Knoxels
+from knoxel.schemas.knoxels import Knoxels
 
 __all__ = ["LearnParams", "LearnResult", "learn", "search_projections", "exhaustive_search", "SearchResult"]
 

@@ -35,8 +35,8 @@ import numpy as np
 import pandas as pd
 
 from knoxel.relations import PROTOTYPES
-from schemas.knoxels import PROPERTIES, RELATION_DIMENSIONS
-from schemas.learning import Clusters, Memberships, Projections
+from knoxel.schemas.knoxels import PROPERTIES, RELATION_DIMENSIONS
+from knoxel.schemas.learning import Clusters, Memberships, Projections
 
 
 def cluster_mean(ids: np.ndarray, rel: np.ndarray, knoxel_ids: Sequence[int]) -> dict[str, float]:

@@ -26,8 +26,8 @@ import pandas as pd
 
 from knoxel.learn.params import LearnParams
 from knoxel.learn.words import concept_words
-from schemas.knoxels import PROPERTIES
-from schemas.learning import Concepts
+from knoxel.schemas.knoxels import PROPERTIES
+from knoxel.schemas.learning import Concepts
 
 # Direct mapping of discrete property constants to PDDL constants (identity by design).
 DIRECT_MAPPING = {"shape": lambda c: c, "instance_of": lambda c: c, "color": lambda c: c}

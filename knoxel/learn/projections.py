@@ -67,8 +67,8 @@ from scipy.spatial.distance import pdist
 from knoxel.learn.clusters import cluster_mean, relation_membership
 from knoxel.learn.params import LearnParams
 from knoxel.relations import CONTEXTS, RELATION_DOMAINS
-from schemas.knoxels import ORIGIN, PROPERTIES, RELATION_DIMENSIONS
-from schemas.learning import Projections
+from knoxel.schemas.knoxels import ORIGIN, PROPERTIES, RELATION_DIMENSIONS
+from knoxel.schemas.learning import Projections
 
 DOMAIN_ORDER = ("on", "in", "at")
 

@@ -20,8 +20,8 @@ import pandas as pd
 from knoxel.learn.clusters import cluster_tables
 from knoxel.learn.params import LearnParams
 from knoxel.learn.projections import FoundCluster, Projection, SearchResult, _survives, search_projections
-from schemas.knoxels import RELATION_DIMENSIONS, Knoxels
-from schemas.learning import Memberships, Projections
+from knoxel.schemas.knoxels import RELATION_DIMENSIONS, Knoxels
+from knoxel.schemas.learning import Memberships, Projections
 
 
 def search_tables(knoxels: pd.DataFrame, params: LearnParams | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:

@@ -25,7 +25,7 @@ def test_catalog_declares_every_artifact_of_the_chain():
     for required in ["frames", "objects", "keyframes", "knoxels", "projections", "clusters", "concepts",
                      "domain", "problem", "plan", "execution_log", "outcome"]:
         assert required in names
-    from schemas import SCHEMAS
+    from knoxel.schemas import SCHEMAS
     for e in Catalog():
         assert e.stage and e.description
         assert e.schema is None or e.schema in SCHEMAS

@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-import schemas
+from knoxel import schemas
 from knoxel.execution import ExecParams, execute_plan, free_spot, not_upright, on_floor, parse_place, scene_png
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.problem import place_constant

@@ -13,8 +13,8 @@ import pytest
 from knoxel.errors import BlindfoldError
 from knoxel.scenario import Scenario
 from knoxel.store import ArtifactRef, Catalog, Store
-from tasks import STAGES, RunSpec
-from tasks._stage import Stage, execute_stage
+from knoxel.tasks import STAGES, RunSpec
+from knoxel.tasks._stage import Stage, execute_stage
 from tests.conftest import SCENARIOS
 
 LEARNING = ("keyframes", "knoxels", "projections", "clusters", "concepts")

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tasks import ORDER, STAGES
+from knoxel.tasks import ORDER, STAGES
 from knoxel.store import ArtifactRef
 from tests.conftest import ROOT
 from tests.guarantees.copies import PACKAGES, copy_project, knoxel_in

@@ -17,7 +17,7 @@ import pandas as pd
 
 from knoxel.colour import ground_colour
 from knoxel.relations import relation_features
-from schemas.knoxels import ORIGIN, Knoxels
+from knoxel.schemas.knoxels import ORIGIN, Knoxels
 
 DESK_TOP = 0.75
 PALLET = (0.30, 0.22, 0.05)

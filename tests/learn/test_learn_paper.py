@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from knoxel.learn import learn
-from schemas.learning import Clusters, Concepts, Memberships, Projections
+from knoxel.schemas.learning import Clusters, Concepts, Memberships, Projections
 
 from .judging import as_dicts, one_to_one
 from .synthetic import experiment1_demos, experiment2_demos, knoxels_of, origin_demos

@@ -7,7 +7,7 @@ from pydantic import ValidationError
 
 from knoxel.keyframes import KeyframeParams, Speeds, extract_keyframes, find_omus, frame_step, object_speeds
 from tests.perception.perception_synth import CUBE, Z1, add_noise, make_demo, pallet_like_demo, traffic_light_demo
-from schemas import Keyframes, Omus
+from knoxel.schemas import Keyframes, Omus
 
 # (sigma, camera fps): the paper's camera, and a noisier, slower one
 CAMERAS = [(0.0033, 30.0), (0.006, 15.0)]

@@ -17,7 +17,7 @@ from knoxel.scenario import load_scenario  # noqa: E402
 from knoxel.sim.camera import observe  # noqa: E402
 from knoxel.sim.demonstrate import simulate_demonstrations  # noqa: E402
 from knoxel.sim.params import SimParams  # noqa: E402
-from schemas import DemoSteps, Keyframes, Knoxels, Objects, Omus  # noqa: E402
+from knoxel.schemas import DemoSteps, Keyframes, Knoxels, Objects, Omus  # noqa: E402
 
 pytestmark = pytest.mark.slow  # runs the pybullet simulator (~1 min on 2 busy cores)
 

@@ -13,8 +13,8 @@ from knoxel.knoxels import build_knoxels, desk_origins, ground_objects
 from knoxel.scenario import Desk
 from knoxel.space import Context, Domain, discrete_mismatch, distance
 from tests.perception.perception_synth import CUBE, DESK_TOP, Z1, add_noise, traffic_light_demo
-from schemas import Knoxels, Objects, Scene
-from schemas.knoxels import ORIGIN, PROPERTIES
+from knoxel.schemas import Knoxels, Objects, Scene
+from knoxel.schemas.knoxels import ORIGIN, PROPERTIES
 
 ORIGINS = {"desk1": (0.0, 0.0, DESK_TOP), "desk2": (2.5, 0.0, DESK_TOP)}
 

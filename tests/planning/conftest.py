@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from knoxel.planning.task import build_task
-from schemas.objects import Scene
+from knoxel.schemas.objects import Scene
 from tests.planning.scenes import EXP1_CONCEPTS, EXP2_CONCEPTS, concepts, desk_origins, reproduction_scene, scenario
 
 

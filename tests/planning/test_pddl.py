@@ -80,7 +80,7 @@ def test_experiment2_problem_holds_formula_4(exp2_task, tmp_path):
 
 
 def test_goals_table_follows_the_schema(exp1_task, exp2_task):
-    from schemas.planning import Goals
+    from knoxel.schemas.planning import Goals
 
     for task in (exp1_task, exp2_task):
         Goals.validate(task.goals_table)

@@ -10,7 +10,7 @@ from knoxel.planning.errors import PlanningError
 from knoxel.planning.params import PlanningParams
 from knoxel.planning.planners import solve
 from knoxel.planning.task import build_task
-from schemas.planning import Plan
+from knoxel.schemas.planning import Plan
 from tests.planning.scenes import (BLUE, EXP1_CONCEPTS, GREEN, RED, TWO_DESKS, block, concepts, desk_origins,
                                    replay, reproduction_scene, scenario, scene_of)
 

@@ -110,8 +110,8 @@ def test_an_artifact_the_api_refuses_is_a_warning_not_a_failure(run_dir, prefect
     import httpx
     import prefect.artifacts
 
-    from flows.publish import _Publisher, publish_run
-    from tasks import RunSpec
+    from knoxel.flows.publish import _Publisher, publish_run
+    from knoxel.tasks import RunSpec
 
     # the server really refusing: a key breaking Prefect's rule
     pub = _Publisher()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import schemas
+from knoxel import schemas
 from knoxel.sim import observe
 
 

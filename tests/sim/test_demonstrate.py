@@ -6,7 +6,7 @@ import colorsys
 
 import numpy as np
 
-import schemas
+from knoxel import schemas
 from knoxel.sim import SimParams, simulate_demonstration
 from tests.sim.helpers import at_time, speeds, still_intervals
 

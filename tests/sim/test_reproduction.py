@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import schemas
+from knoxel import schemas
 from knoxel.sim import build_reproduction, perceive_scene, true_scene
 
 
