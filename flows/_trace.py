@@ -48,13 +48,6 @@ class Trace:
         self.results.append(StageResult(stage=name, state=state.name, outputs=outputs, seconds=seconds))
         return outputs
 
-    @property
-    def stopped_at(self) -> str | None:
-        """The last stage that ran, when a later one was skipped; None when all ran."""
-        done = [r.stage for r in self.results if r.state not in ("Skipped",)]
-        skipped = [r for r in self.results if r.state == "Skipped" and r.message == "not implemented yet"]
-        return done[-1] if skipped and done else None
-
     def record(self) -> dict:
         return {
             "scenario": self.spec.scenario_path,

@@ -125,9 +125,6 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
 
         trace = run_flow(spec, until)
         out.print(_stage_table(trace, f"knoxel run {scenario}  (data: {data})"))
-        if trace.stopped_at:
-            skipped = [r.stage for r in trace.results if r.message == "not implemented yet"]
-            out.print(f"stopped after {trace.stopped_at}: not implemented yet: {', '.join(skipped)}")
         _check_goal(spec, trace)
     except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
         _fail(e, debug)

@@ -83,6 +83,7 @@ def learn(data: Path = _DATA,
         if height is not None:
             overrides.setdefault("sim.desk_height", height)
         load_config(overrides)
+        cli._connect()
         from knoxel.flows.learn import RecordingSpec, learn_recording
 
         spec = RecordingSpec(scenario_path=f"(recording {refs['frames']}, {refs['objects']})",

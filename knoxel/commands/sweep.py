@@ -100,6 +100,9 @@ def register(app: typer.Typer) -> None:
         """Run each SCENARIO for each seed (DATA/<scenario>/seed-<n>), judge each run, print the pass rates."""
         try:
             params = _inputs(scenarios, seeds, data, runner, address, set_, min_pass)
+            from knoxel.cli import _connect
+
+            _connect()
             from knoxel.flows.sweep import sweep as sweep_flow
             from knoxel.sweep import BelowMinPass
 
