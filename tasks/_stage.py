@@ -179,6 +179,7 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
     code = stage.code_version()  # the code as it was when the stage started
     started = time.time()
     outputs = stage.run(ctx)
+    notes = {} if stage.blind else ctx.notes  # only a seeing stage (the simulator) reports facts of its run
     manifest = {
         "inputs": {k: v.version for k, v in inputs.items()},
         "params": params,
@@ -186,7 +187,7 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
         "cache_key": key,
         "seconds": round(time.time() - started, 3),
         "scenario": spec.scenario_path,
-        **({"notes": ctx.notes} if ctx.notes else {}),
+        **({"notes": notes} if notes else {}),
     }
     return store.commit(stage.name, outputs, manifest), True
 
