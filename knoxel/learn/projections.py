@@ -364,7 +364,11 @@ def _search(knoxels: pd.DataFrame, params: LearnParams, make: Callable[..., _Eva
         if not stop:
             all_found.extend(level_found)
             continue
-        surviving = [c for c in level_found if _survives(ids, rel, c)]
+        # Candidates as ``knoxel.learn.clusters.keep_across_levels`` takes them: prototype
+        # members none of whose key events a more concrete level explains (the disjointness
+        # test first: it is cheap and rules out most clusters of the general levels).
+        fresh = [c for c in level_found if explained.isdisjoint(event_of[k] for k in c.knoxel_ids)]
+        surviving = [c for c in fresh if _survives(ids, rel, c)]
         if surviving:
             found_levels.append(level)
             all_found.extend(level_found)
