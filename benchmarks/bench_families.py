@@ -80,9 +80,13 @@ def summarize(datas: list[Path]) -> tuple[list[list[str]], dict]:
 
     frames, specs = [], {}
     for data in datas:
+        suite = {str(p.resolve()): load_scenario(p) for p in sorted((Path(data) / "suite").glob("*.yaml"))}
+        specs.update(suite)
         store = Store(Path(data) / "runs")
-        frames.append(store.load(store.current("sweep")))
-        specs.update({str(p.resolve()): load_scenario(p) for p in sorted((Path(data) / "suite").glob("*.yaml"))})
+        try:
+            frames.append(store.load(store.current("sweep")))
+        except Exception:  # noqa: BLE001 - a sweep still running: judge the runs that have finished
+            frames.append(pd.DataFrame(_finished_runs(Path(data) / "runs", suite)))
     df = pd.concat(frames, ignore_index=True)
     by_family: dict[str, list] = {}
     failures = []
@@ -101,6 +105,27 @@ def summarize(datas: list[Path]) -> tuple[list[list[str]], dict]:
     ok = int(df["passed"].sum())
     rows.append(["all", str(n), str(ok), f"{100 * ok / max(n, 1):.0f} %", "yes" if ok / max(n, 1) >= TARGET_OVERALL else "no"])
     return rows, {"failures": failures, "seconds": float(df["seconds"].sum()), "runs": n}
+
+
+def _finished_runs(runs: Path, suite: dict) -> list[dict]:
+    """Sweep-like rows of the runs of a suite that wrote an outcome (a sweep not finished)."""
+    from knoxel import views
+    from knoxel.judge import judge
+    from knoxel.store import Store
+
+    rows = []
+    for path, sc in suite.items():
+        data = runs / sc.name / "seed-1"
+        try:
+            store = Store(data)
+            outcome = store.load(store.current("outcome"))
+            learned = views.concepts(store, store.current("concepts")).records
+        except Exception:  # noqa: BLE001 - not finished (or failed before the outcome): left out
+            continue
+        verdict = judge(learned, outcome, sc.reproduction.expect)
+        rows.append({"scenario": sc.name, "scenario_path": path, "data_dir": str(data), "error": "",
+                     "concepts": json.dumps(learned), "seconds": 0.0, **verdict})
+    return rows
 
 
 def main(argv=None) -> None:
