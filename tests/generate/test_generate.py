@@ -195,3 +195,15 @@ def test_cli_writes_a_suite_that_loads_and_sweep_takes_the_folder(tmp_path):
     bad = subprocess.run([*knoxel, "generate", "--out", str(tmp_path / "t"), "--families", "pyramid"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "pyramid" in bad.stderr and not (tmp_path / "t").exists()
+
+
+def test_sweep_refuses_a_folder_without_scenarios(tmp_path):
+    from knoxel.commands.sweep import expand_scenarios
+    from knoxel.errors import InputError
+
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(InputError, match="no \\*.yaml"):
+        expand_scenarios([tmp_path / "empty"])
+    f = tmp_path / "a.yaml"
+    f.write_text("x: 1\n")
+    assert expand_scenarios([f, tmp_path / "empty" / ".." / "a.yaml"])[0] == f
