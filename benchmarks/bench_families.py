@@ -35,9 +35,23 @@ def cause(row, expected: list[dict]) -> str:
     if not row["concepts_match"]:
         learned = [c.get("words") or c for c in json.loads(row["concepts"])]
         want = [f"{c['relation']} {c['source']} -> {c['target']}" for c in expected]
-        return f"concepts: learned {learned}; expected {want}"
+        return f"concepts: learned {learned}; expected {want}" + _demonstration_note(row["data_dir"])
     missing = [k for k in ("goal_satisfied", "goal_satisfied_truth", "relations_match") if not row[k]]
     return "not " + ", ".join(missing) + _execution_note(row["data_dir"])
+
+
+def _demonstration_note(data_dir: str) -> str:
+    """Demonstration steps the simulated demonstrator did not bring about (e.g. a tower fell)."""
+    from knoxel.store import Store
+
+    try:
+        store = Store(data_dir)
+        steps = store.load(store.current("demo_steps"))
+    except Exception:  # noqa: BLE001 - no record: nothing to add
+        return ""
+    bad = steps[~steps["succeeded"].astype(bool)]
+    return "".join(f"; demonstration {int(r.demo)} step {int(r.step)} ({r.action} {r.source_id} onto/in/at "
+                   f"{r.target_id}) did not succeed in the simulator" for r in bad.itertuples())
 
 
 def _execution_note(data_dir: str) -> str:

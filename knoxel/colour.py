@@ -13,10 +13,11 @@ saturation and value only. A saturated colour is therefore always nearer a hue p
 (its distance to any achromatic one is at least sqrt(0.2) * saturation), an unsaturated one
 (a white or dark grey pallet) is named by its brightness instead of by a hue it barely has;
 the border between the two lies near saturation 0.5 for a bright colour of a focal hue.
-The achromatic values (white 0.85, grey 0.45, black 0.08) sit where the desk cameras render
-such objects (a white pallet of rgb 0.92 is seen at value 0.71-0.84 under the lights, a
-mid grey at 0.44, experiment 2's dark pallet at 0.16), so a declared and a rendered colour
-get the same name.
+The achromatic values (white 0.75, grey 0.40, black 0.08) sit where the desk cameras render
+such objects: a white object of rgb 0.92 is seen at value 0.65-0.84 (0.65 when another object
+on top of it shades it), a mid grey at 0.44-0.49, experiment 2's dark pallet at 0.16; the
+borders (0.575 and 0.24) lie between those, so a declared and a rendered colour get the
+same name.
 """
 
 from __future__ import annotations

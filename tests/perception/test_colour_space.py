@@ -27,6 +27,8 @@ def test_focal_prototypes_are_the_papers_hues_and_three_achromatic():
 @pytest.mark.parametrize("rgb, name", [
     ([0.92, 0.92, 0.88], "white"),  # experiment 2's bright pallet (was "yellow" with hues only)
     ([0.15, 0.15, 0.18], "black"),  # its dark pallet (was "blue")
+    ([0.631, 0.639, 0.647], "white"),  # a white cylinder as the camera saw it with a prism on top
+    ([0.443, 0.384, 0.443], "grey"),  # a grey cylinder as rendered
     ([0.5, 0.5, 0.5], "grey"), ([1.0, 1.0, 1.0], "white"), ([0.0, 0.0, 0.0], "black"),
     ([0.7, 0.2, 0.2], "red"),  # a dull red (saturation 0.7, value 0.7): still a hue
 ])
