@@ -98,6 +98,7 @@ def place_slots(concepts: pd.DataFrame) -> dict[str, tuple[float, float]]:
             continue
         target = json.loads(row["target"]) if isinstance(row["target"], str) else dict(row["target"])
         xy = _place_of(int(row["concept_id"]), target)
+        # two regions of one unit (the ellipse) around their centres overlap within 2 units
         same = [s for s in slots if float(np.sqrt(np.sum(((np.subtract(xy, s)) / axes) ** 2))) <= 2.0]
         if not same:
             slots.append(xy)
