@@ -35,9 +35,23 @@ def cause(row, expected: list[dict]) -> str:
     if not row["concepts_match"]:
         learned = [c.get("words") or c for c in json.loads(row["concepts"])]
         want = [f"{c['relation']} {c['source']} -> {c['target']}" for c in expected]
-        return f"concepts: learned {learned}; expected {want}"
+        return f"concepts: learned {learned}; expected {want}" + _demonstration_note(row["data_dir"])
     missing = [k for k in ("goal_satisfied", "goal_satisfied_truth", "relations_match") if not row[k]]
     return "not " + ", ".join(missing) + _execution_note(row["data_dir"])
+
+
+def _demonstration_note(data_dir: str) -> str:
+    """Demonstration steps the simulated demonstrator did not bring about (e.g. a tower fell)."""
+    from knoxel.store import Store
+
+    try:
+        store = Store(data_dir)
+        steps = store.load(store.current("demo_steps"))
+    except Exception:  # noqa: BLE001 - no record: nothing to add
+        return ""
+    bad = steps[~steps["succeeded"].astype(bool)]
+    return "".join(f"; demonstration {int(r.demo)} step {int(r.step)} ({r.action} {r.source_id} onto/in/at "
+                   f"{r.target_id}) did not succeed in the simulator" for r in bad.itertuples())
 
 
 def _execution_note(data_dir: str) -> str:
@@ -80,9 +94,13 @@ def summarize(datas: list[Path]) -> tuple[list[list[str]], dict]:
 
     frames, specs = [], {}
     for data in datas:
+        suite = {str(p.resolve()): load_scenario(p) for p in sorted((Path(data) / "suite").glob("*.yaml"))}
+        specs.update(suite)
         store = Store(Path(data) / "runs")
-        frames.append(store.load(store.current("sweep")))
-        specs.update({str(p.resolve()): load_scenario(p) for p in sorted((Path(data) / "suite").glob("*.yaml"))})
+        try:
+            frames.append(store.load(store.current("sweep")))
+        except Exception:  # noqa: BLE001 - a sweep still running: judge the runs that have finished
+            frames.append(pd.DataFrame(_finished_runs(Path(data) / "runs", suite)))
     df = pd.concat(frames, ignore_index=True)
     by_family: dict[str, list] = {}
     failures = []
@@ -101,6 +119,27 @@ def summarize(datas: list[Path]) -> tuple[list[list[str]], dict]:
     ok = int(df["passed"].sum())
     rows.append(["all", str(n), str(ok), f"{100 * ok / max(n, 1):.0f} %", "yes" if ok / max(n, 1) >= TARGET_OVERALL else "no"])
     return rows, {"failures": failures, "seconds": float(df["seconds"].sum()), "runs": n}
+
+
+def _finished_runs(runs: Path, suite: dict) -> list[dict]:
+    """Sweep-like rows of the runs of a suite that wrote an outcome (a sweep not finished)."""
+    from knoxel import views
+    from knoxel.judge import judge
+    from knoxel.store import Store
+
+    rows = []
+    for path, sc in suite.items():
+        data = runs / sc.name / "seed-1"
+        try:
+            store = Store(data)
+            outcome = store.load(store.current("outcome"))
+            learned = views.concepts(store, store.current("concepts")).records
+        except Exception:  # noqa: BLE001 - not finished (or failed before the outcome): left out
+            continue
+        verdict = judge(learned, outcome, sc.reproduction.expect)
+        rows.append({"scenario": sc.name, "scenario_path": path, "data_dir": str(data), "error": "",
+                     "concepts": json.dumps(learned), "seconds": 0.0, **verdict})
+    return rows
 
 
 def main(argv=None) -> None:
