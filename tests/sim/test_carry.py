@@ -77,16 +77,22 @@ def test_an_object_resting_on_another_is_supported():
     assert len(omus) == 2
 
 
-def test_the_robot_picks_from_a_pose_that_reaches_both_ends_of_a_carry():
+def _carry(then: bool) -> bool:
+    """Pick the cube near the desk's -x edge and put it down near the middle; did the base drive meanwhile?"""
     with World([Desk(id="d", xy=[0.0, 0.0])], seed=1) as w:
-        w.add_object(SceneObject(id="c", shape="cube", size=0.05, rgb=[0.5, 0.5, 0.5], xy=[-0.3, 0.2]), "d")
+        w.add_object(SceneObject(id="c", shape="cube", size=0.05, rgb=[0.5, 0.5, 0.5], xy=[-0.45, 0.0]), "d")
         robot = Robot(w, "d", jitter=0.0)
         w.settle(max_time=1.0)
-        goal = np.array([0.25, -0.2])
-        assert robot.pick("c", then=goal)
+        goal = np.array([0.2, -0.15])
+        assert robot.pick("c", then=goal if then else None)
         stand = (robot.base.x, robot.base.y, robot.base.yaw)
         assert robot.place_at("c", "d", goal)
-        assert (robot.base.x, robot.base.y, robot.base.yaw) == stand  # it did not drive while carrying
+        return (robot.base.x, robot.base.y, robot.base.yaw) != stand
+
+
+def test_the_robot_picks_from_a_pose_that_reaches_both_ends_of_a_carry():
+    assert not _carry(then=True)  # one pose reaches both ends: no driving with the cube
+    assert _carry(then=False)  # told nothing, it stands nearest the cube and must drive to the goal
 
 
 def test_a_carry_no_pose_reaches_is_one_manipulation_for_the_learner():
