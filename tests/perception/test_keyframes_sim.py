@@ -90,4 +90,9 @@ def test_experiment1_second_key_frame_red_on_yellow(label, fps, sigma):
         ry = k2[(k2.src_color == "red") & (k2.tgt_color == "yellow")]
         assert len(ry) == 1, (label, demo)
         ry = ry.iloc[0]
-        assert abs(ry.dx) < 0.01 and abs(ry.dy) < 0.01 and abs(ry.gap_z) < 0.008, (label, demo, ry.dx, ry.dy, ry.gap_z)
+        # the demonstrator aligns face centroids: a prism's lies size_y / 6 off its bbox centre,
+        # so the bbox centres (the camera's) of a prism on a prism may differ by up to size_y / 3
+        objs = rec.objects[rec.objects.demo == demo].set_index("object_id")
+        off = sum(objs.loc[o, "size_y"] / 6 for o in (ry.source_id, ry.target_id) if objs.loc[o, "shape"] == "prism")
+        tol = 0.01 + off
+        assert abs(ry.dx) < tol and abs(ry.dy) < tol and abs(ry.gap_z) < 0.008, (label, demo, ry.dx, ry.dy, ry.gap_z)
