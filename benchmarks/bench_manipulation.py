@@ -17,7 +17,7 @@ holds a second after the step came to rest and at the end of the demonstration. 
   and the attempts per demonstration.
 
 A demonstration that fails in every attempt (``DemonstrationFailed``) counts all its steps as
-not achieved.
+not achieved; it records no ``demo_steps`` (the run stops), so agreement is over recorded steps.
 """
 
 from __future__ import annotations
@@ -90,7 +90,7 @@ def judge(scenario, case: str, seed: int) -> dict:
     from knoxel.sim.demonstrate import DemonstrationFailed
 
     params = SimParams()
-    out = dict(case=case, seed=seed, steps=0, achieved=0, agree=0, demos=0, first_ok=0, attempts=0, failed=[])
+    out = dict(case=case, seed=seed, steps=0, achieved=0, recorded=0, agree=0, demos=0, first_ok=0, attempts=0, failed=[])
     for i, demo in enumerate(scenario.demonstrations):
         out["demos"] += 1
         out["steps"] += len(demo.steps)
@@ -101,6 +101,7 @@ def judge(scenario, case: str, seed: int) -> dict:
             out["failed"].append(f"{case} seed {seed}: {e.line()}")
             continue
         ds = rec.demo_steps.reset_index(drop=True)
+        out["recorded"] += len(ds)
         att = int(ds.attempts.max())
         out["attempts"] += att
         out["first_ok"] += att == 1
@@ -161,17 +162,17 @@ def rows(results: list[dict]) -> list[list[str]]:
     df = pd.DataFrame(results)
     out = []
     for case, g in df.groupby("case", sort=False):
-        steps, ach, agree = int(g.steps.sum()), int(g.achieved.sum()), int(g.agree.sum())
+        steps, ach, agree, recorded = int(g.steps.sum()), int(g.achieved.sum()), int(g.agree.sum()), int(g.recorded.sum())
         demos = int(g.demos.sum())
         out.append([case, str(g.seed.nunique()), f"{ach}/{steps} ({100 * ach / steps:.1f} %)",
                     "yes" if ach >= TARGET_ACHIEVED * steps else "NO",
-                    f"{agree}/{steps}" + ("" if agree == steps else " NO"),
+                    f"{agree}/{recorded}" + ("" if agree == recorded else " NO"),
                     f"{int(g.first_ok.sum())}/{demos}", f"{g.attempts.sum() / demos:.2f}",
                     str(sum(len(f) for f in g.failed))])
     return out
 
 
-HEADERS = ["case", "seeds", "steps achieved (truth, end)", ">= 99 %", "demo_steps agrees",
+HEADERS = ["case", "seeds", "steps achieved (truth, end)", ">= 99 %", "demo_steps agrees (recorded steps)",
            "baseline: 1st attempt ok", "attempts / demo", "demos failed"]
 
 
