@@ -258,6 +258,7 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), dat
             trace = run_flow(spec)
             out.print(_stage_table(trace, f"{scenario}  (data: {target}, {time.time() - started:.0f} s)", outputs=False))
             views.summary(spec.store, trace, spec.scenario.reproduction.expect).print(out)
+            _check_goal(spec, trace)  # after the summary, so a scenario that missed its goal is shown, then fails
         except (KnoxelError, Exception) as e:  # noqa: BLE001
             failed = True
             if debug:
