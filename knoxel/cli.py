@@ -263,7 +263,8 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), dat
             failed = True
             if debug:
                 raise
-            err.print(f"knoxel: {scenario}: {e.line() if isinstance(e, KnoxelError) else e}", markup=False)
+            err.print(f"knoxel: {scenario}: {e.line() if isinstance(e, KnoxelError) else e}", markup=False,
+                      highlight=False, soft_wrap=True)  # one line per scenario, as `_fail` prints
     if failed:
         raise typer.Exit(1)
 

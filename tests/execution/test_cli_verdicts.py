@@ -34,10 +34,12 @@ def test_a_demonstration_that_never_succeeds_stops_the_run(tmp_path, prefect_ser
     assert [s["state"] for s in record["stages"]][:1] == ["Failed"]
 
 
+FAULT = ("--set", "execution.fault_step=0", "--set", "execution.max_replans=0")
+
+
 def test_a_goal_not_reached_exits_1_and_keeps_every_artifact(tmp_path, prefect_server):
-    data = tmp_path / "data"
-    r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data, "--set", "execution.fault_step=0",
-                   "--set", "execution.max_replans=0")
+    data = tmp_path / "experiment1"  # where `knoxel demo --data tmp_path` puts this scenario's run
+    r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data, *FAULT)
     assert r.returncode == 1, r.stderr + r.stdout[-2000:]
     assert "goal not reached" in _one_line(r.stderr)
     store = Store(data)
@@ -45,3 +47,8 @@ def test_a_goal_not_reached_exits_1_and_keeps_every_artifact(tmp_path, prefect_s
     assert outcome["goal_satisfied"] is False
     log = store.load(store.current("execution_log"))
     assert not log["observed"].all() and "fault injected" in " ".join(log["note"])
+
+    # `knoxel demo` (here every stage cached) prints the scenario's summary, then fails the same way
+    d = knoxel_cli("demo", SCENARIOS / "experiment1.yaml", "--data", tmp_path, *FAULT)
+    assert d.returncode == 1, d.stderr + d.stdout[-2000:]
+    assert "goal not reached" in _one_line(d.stderr) and "experiment1" in d.stdout
