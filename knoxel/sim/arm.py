@@ -141,20 +141,23 @@ class Arm:
         p.resetJointStatesMultiDof(self.arm, ARM, [[float(v)] for v in q], physicsClientId=self.cid)
 
     def _hand_line(self, goal, speed: float, finger: float | None = None,
-                   on_progress: Callable[[float], bool] | None = None) -> bool:
+                   on_progress: Callable[[float], bool] | None = None, turn: float = 0.0) -> bool:
         """Move the TCP along a straight line to ``goal`` with a min-jerk speed profile.
 
-        ``on_progress(s)`` is called every step with the path fraction; returning True stops it.
-        Returns False if stopped early.
+        ``turn`` (rad) turns the hand about the vertical through the TCP over the same profile, as
+        a person turns an object in the hand while carrying it; a held object turns with it
+        through the grasp constraint. ``on_progress(s)`` is called every step with the path
+        fraction; returning True stops it. Returns False if stopped early.
         """
         pr = self.params
         start = self.tcp()
         goal = np.asarray(goal, dtype=float)
-        orn = self._down_orn()
+        yaw0 = self._hand_yaw
         dist = float(np.linalg.norm(goal - start))
         f0 = self.finger
         f1 = f0 if finger is None else finger
-        duration = max(MIN_JERK_PEAK * dist / speed, pr.min_motion_time if dist > 1e-4 else 0.0,
+        duration = max(MIN_JERK_PEAK * dist / speed, MIN_JERK_PEAK * abs(turn) / pr.joint_speed,
+                       pr.min_motion_time if dist > 1e-4 or abs(turn) > 1e-4 else 0.0,
                        pr.grip_time if f1 != f0 else 0.0)
         n = int(math.ceil(duration * pr.physics_hz))
         if n == 0:
@@ -162,19 +165,29 @@ class Arm:
         per_tick = max(1, int(round(pr.physics_hz / pr.ik_hz)))
         q_prev = self.q.copy()
         q_next, k_next = q_prev, 0
+        done = True
         for k in range(1, n + 1):
             if k > k_next:
                 k_prev, q_prev = k_next, q_next
                 k_next = min(n, k_prev + per_tick)
                 s = _min_jerk(k_next / n)
-                q_next = q_prev if dist < 1e-6 else self._ik(start + (goal - start) * s, orn, self.base, q_prev,
-                                                              tol=2e-4 if k_next == n else 1.5e-3)
+                self._hand_yaw = yaw0 + turn * s
+                q_next = q_prev if dist < 1e-6 and turn == 0.0 else \
+                    self._ik(start + (goal - start) * s, self._down_orn(), self.base, q_prev,
+                             tol=2e-4 if k_next == n else 1.5e-3)
             a = (k - k_prev) / (k_next - k_prev)
             q = q_prev + (q_next - q_prev) * a
             self._step(self.base, q, f0 + (f1 - f0) * _min_jerk(k / n))
             if on_progress is not None and on_progress(_min_jerk(k / n)):
-                return False
-        return True
+                done = False
+                break
+        if turn != 0.0 and self._grasp_offset is not None:
+            # a believed grasp offset (TCP - object centre) turns with the hand about the TCP
+            d = self._hand_yaw - yaw0
+            c, s_ = math.cos(d), math.sin(d)
+            ox, oy = self._grasp_offset[0], self._grasp_offset[1]
+            self._grasp_offset = np.array([c * ox - s_ * oy, s_ * ox + c * oy, self._grasp_offset[2]])
+        return done
 
     def _joint_move(self, q_goal, finger: float | None = None) -> None:
         q0 = self.q.copy()

@@ -26,6 +26,9 @@ from knoxel.sim.world import GROUP_OBJECT, GROUP_ROBOT, World
 
 __all__ = ["Robot", "SkillResult", "BasePose"]
 
+# the yaw turn (rad) that maps an upright shape's footprint onto itself; a cylinder has any
+SYMMETRY = {"cube": math.pi / 2, "prism": 2 * math.pi / 3}
+
 
 @dataclass
 class SkillResult:
@@ -208,8 +211,12 @@ class Robot(Arm, BaseMotion):
             if xy is None:
                 return self._fail("place_in", obj, pallet, f"pallet {pallet!r} is full")
         goal_z = floor + w.objects[obj].half_height
+        # a pallet cell is barely wider than the largest object: a 5.5 cm cube turned 45 degrees is
+        # 7.8 cm across, so the object is squared to the pallet's axes while carried (the camera
+        # gives no yaw: the learning robot's slots lie in the desk's axes, as do its pallets)
+        axes = w.pose(pallet).yaw if slot is None else 0.0
         return self._place("place_in", obj, pallet, xy + self._jitter(), goal_z, lambda: w.is_in(obj, pallet),
-                           drop_at_fraction, clear_top)
+                           drop_at_fraction, clear_top, square_to=axes)
 
     def place_at(self, obj: str, desk: str, xy: Sequence[float], drop_at_fraction: float | None = None,
                  clear_top: float | None = None) -> SkillResult:
@@ -230,8 +237,20 @@ class Robot(Arm, BaseMotion):
         t = self.world.time
         return SkillResult(False, action, obj, target, t_start=t, t_end=t, note=note)
 
+    def _square_turn(self, obj: str, axes: float) -> float:
+        """The hand turn (rad) that squares the held ``obj`` to ``axes`` (a yaw), modulo its symmetry.
+
+        The demonstrator knows the object's yaw; the learning robot perceives none and believes
+        the object square to the desk, as it grasped it, so it turns only by what it believes."""
+        sym = SYMMETRY.get(self.world.objects[obj].spec.shape)
+        if sym is None:
+            return 0.0
+        yaw = self.world.pose(obj).yaw if self._grasp_offset is None else 0.0
+        return float((axes - yaw + sym / 2) % sym - sym / 2)
+
     def _place(self, action: str, obj: str, target: str, goal_xy, goal_z: float, holds: Callable[[], bool],
-               drop_at_fraction: float | None, clear_top: float | None = None) -> SkillResult:
+               drop_at_fraction: float | None, clear_top: float | None = None,
+               square_to: float | None = None) -> SkillResult:
         w, pr = self.world, self.params
         t0 = w.time
         if not self.held or self.held.obj != obj:
@@ -240,17 +259,20 @@ class Robot(Arm, BaseMotion):
         self._go_stand(goal_xy)
         desk = w.desk_at(goal_xy) or w.nearest_desk(goal_xy)
         offset = self._carried_offset(obj)
+        turn = 0.0 if square_to is None else self._square_turn(obj, square_to)
         top = clear_top if clear_top is not None else self._clear_top(desk, exclude=obj)
         carry_bottom = max(top + pr.clearance, self.tcp()[2] - offset[2] - o.half_height)
         z_carry = carry_bottom + o.half_height
-        above = np.array([goal_xy[0], goal_xy[1], z_carry]) + offset
+        c, s = math.cos(turn), math.sin(turn)  # the offset turns with the hand about the TCP
+        turned = np.array([c * offset[0] - s * offset[1], s * offset[0] + c * offset[1], offset[2]])
+        above = np.array([goal_xy[0], goal_xy[1], z_carry]) + turned
         dropped = False
 
         def maybe_drop(s: float) -> bool:
             return drop_at_fraction is not None and s >= drop_at_fraction
 
         self._hand_line([self.tcp()[0], self.tcp()[1], above[2]], pr.carry_speed)  # to the carry height
-        if not self._hand_line(above, pr.carry_speed, on_progress=maybe_drop):
+        if not self._hand_line(above, pr.carry_speed, on_progress=maybe_drop, turn=turn):
             dropped = True
         if not dropped:
             offset = self._carried_offset(obj)

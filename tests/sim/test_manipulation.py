@@ -149,3 +149,48 @@ def test_a_demonstration_that_keeps_failing_stops_with_its_step_and_what_happene
     line = err.value.line()
     assert "\n" not in line and line.startswith("demonstration 0 step 0:") and "dropped" in line
     assert err.value.exit_code == 1 and err.value.attempts == 2
+
+
+def _footprint_in_pallet(w: World, oid: str, pallet: str) -> np.ndarray:
+    """The four corners of a cube's footprint in the pallet's frame, from pybullet's base poses."""
+    half = w.objects[oid].spec.size / 2
+    pos, orn = p.getBasePositionAndOrientation(w.objects[oid].body, physicsClientId=w.client)
+    ppos, porn = p.getBasePositionAndOrientation(w.objects[pallet].body, physicsClientId=w.client)
+    inv_pos, inv_orn = p.invertTransform(ppos, porn)
+    corners = []
+    for sx, sy in ((-1, -1), (-1, 1), (1, -1), (1, 1)):
+        world = p.multiplyTransforms(pos, orn, [sx * half, sy * half, 0.0], [0, 0, 0, 1])[0]
+        corners.append(p.multiplyTransforms(inv_pos, inv_orn, world, [0, 0, 0, 1])[0][:2])
+    return np.array(corners)
+
+
+@pytest.mark.parametrize("pallet_yaw", [0.0, 0.5])
+def test_turned_largest_cubes_are_squared_into_their_own_cells(pallet_yaw):
+    """Four 5.5 cm cubes turned 46 degrees are 7.8 cm across, wider than a capacity-4 pallet's 7.5 cm
+    cell: the demonstrator turns each in the hand while carrying it, so each lands on the floor
+    within one quarter of the pallet's interior, a different quarter each (the 2x2 grid of
+    ``pallet_size(4)``), judged by the cubes' corners in the pallet's frame."""
+    edge, capacity = SIZE_RANGE[1], 4
+    size = pallet_size(capacity)
+    with World(DESKS, seed=3) as w:
+        wall = w.params.pallet_wall
+        w.add_object(SceneObject(id="p", shape="pallet", size=size, rgb=[0.9, 0.9, 0.9], capacity=capacity,
+                                 xy=[0.0, 0.0], yaw=pallet_yaw), "d1")
+        for k in range(capacity):
+            w.add_object(SceneObject(id=f"c{k}", shape="cube", size=edge, rgb=[0.5, 0.5, 0.5],
+                                     xy=[-0.3 + 0.1 * k, 0.25], yaw=0.8), "d1")
+        robot = Robot(w, "d1", jitter=0.0)
+        w.settle(max_time=1.0)
+        floor = p.getAABB(w.objects["p"].body, physicsClientId=w.client)[0][2] + wall
+        hx, hy = size[0] / 2 - wall, size[1] / 2 - wall
+        quarters = set()
+        for k in range(capacity):
+            assert robot.pick(f"c{k}", then="p") and robot.place_in(f"c{k}", "p"), f"c{k} not put in"
+            uv = _footprint_in_pallet(w, f"c{k}", "p")
+            assert np.all(np.abs(uv[:, 0]) <= hx + 0.002) and np.all(np.abs(uv[:, 1]) <= hy + 0.002), uv
+            signs = {(bool(u > 0), bool(v > 0)) for u, v in uv}
+            assert len(signs) == 1, f"c{k} straddles two cells: {uv}"
+            quarters |= signs
+            bottom = p.getAABB(w.objects[f"c{k}"].body, physicsClientId=w.client)[0][2]
+            assert abs(bottom - floor) < 0.004, f"c{k} is not on the floor"
+        assert len(quarters) == capacity
