@@ -198,7 +198,7 @@ class Robot(Arm, BaseMotion):
 
     def place_in(self, obj: str, pallet: str, drop_at_fraction: float | None = None,
                  slot: tuple[Sequence[float], float] | None = None, clear_top: float | None = None) -> SkillResult:
-        """Put the held ``obj`` into a free slot of ``pallet``.
+        """Put the held ``obj`` into a free slot of ``pallet``, turned in the hand to the pallet's axes.
 
         ``slot``: (world xy, floor z) of a slot the robot perceives free; else the simulator's truth."""
         w = self.world
