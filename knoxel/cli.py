@@ -75,8 +75,15 @@ def _connect() -> None:
     connect()
 
 
-def _stage_table(trace, title: str, outputs: bool = True) -> Table:
-    t = Table(title=title, title_justify="left")
+def _print_stage_table(trace, title: str, outputs: bool = True) -> None:
+    # The heading is its own soft-wrapped line: a table title is wrapped to the table's width, which
+    # cuts a long scenario path in two and leaves no line a script can grep for.
+    out.print(title, soft_wrap=True, markup=False, highlight=False)
+    out.print(_stage_table(trace, outputs))
+
+
+def _stage_table(trace, outputs: bool = True) -> Table:
+    t = Table()
     t.add_column("stage")
     t.add_column("state")
     t.add_column("seconds", justify="right")
@@ -124,7 +131,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
         from knoxel.flows.run import run as run_flow
 
         trace = run_flow(spec, until)
-        out.print(_stage_table(trace, f"knoxel run {scenario}  (data: {data})"))
+        _print_stage_table(trace, f"knoxel run {scenario}  (data: {data})")
         _check_goal(spec, trace)
     except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
         _fail(e, debug)
@@ -155,7 +162,7 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
         from knoxel.flows.run import stage as stage_flow
 
         trace = stage_flow(spec, name, pins)
-        out.print(_stage_table(trace, f"knoxel stage {name}  (data: {data})"))
+        _print_stage_table(trace, f"knoxel stage {name}  (data: {data})")
     except (KnoxelError, Exception) as e:  # noqa: BLE001
         _fail(e, debug)
 
@@ -256,7 +263,7 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), dat
 
             started = time.time()
             trace = run_flow(spec)
-            out.print(_stage_table(trace, f"{scenario}  (data: {target}, {time.time() - started:.0f} s)", outputs=False))
+            _print_stage_table(trace, f"{scenario}  (data: {target}, {time.time() - started:.0f} s)", outputs=False)
             views.summary(spec.store, trace, spec.scenario.reproduction.expect).print(out)
             _check_goal(spec, trace)  # after the summary, so a scenario that missed its goal is shown, then fails
         except (KnoxelError, Exception) as e:  # noqa: BLE001

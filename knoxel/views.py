@@ -26,13 +26,15 @@ class View:
     json: Any = None  # what --json prints when it is more than the records (the sweep's numbers)
 
     def print(self, console: Console, limit: int = 40) -> None:
+        # the title is its own line: a table title wraps to the table's width and would cut paths in two
+        console.print(self.title, soft_wrap=True, markup=False, highlight=False)
         if isinstance(self.records, dict):
-            t = Table(title=self.title, title_justify="left", show_header=False)
+            t = Table(show_header=False)
             for k, v in self.records.items():
                 t.add_row(str(k), json.dumps(v, default=str) if isinstance(v, (dict, list)) else str(v))
             console.print(t)
         else:
-            t = Table(title=self.title, title_justify="left")
+            t = Table()
             cols = self.columns or (list(self.records[0]) if self.records else [])
             for c in cols:
                 t.add_column(c)

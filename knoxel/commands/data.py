@@ -89,7 +89,7 @@ def learn(data: Path = _DATA,
         spec = RecordingSpec(scenario_path=f"(recording {refs['frames']}, {refs['objects']})",
                                        data_dir=str(data), overrides=overrides, desks=desks)
         trace = learn_recording(spec, refs, until)
-        cli.out.print(cli._stage_table(trace, f"knoxel learn  (data: {data}; {refs['frames']}, {refs['objects']})"))
+        cli._print_stage_table(trace, f"knoxel learn  (data: {data}; {refs['frames']}, {refs['objects']})")
     except (KnoxelError, Exception) as e:  # noqa: BLE001
         cli._fail(e, debug)
 

@@ -48,7 +48,13 @@ def test_a_goal_not_reached_exits_1_and_keeps_every_artifact(tmp_path, prefect_s
     log = store.load(store.current("execution_log"))
     assert not log["observed"].all() and "fault injected" in " ".join(log["note"])
 
-    # `knoxel demo` (here every stage cached) prints the scenario's summary, then fails the same way
-    d = knoxel_cli("demo", SCENARIOS / "experiment1.yaml", "--data", tmp_path, *FAULT)
+    # `knoxel demo` (here every stage cached) prints the scenario's summary, then fails the same way.
+    # The scenario sits under a long folder name so that its path is longer than a terminal line:
+    # the heading must still carry it whole (a CI checkout's path once wrapped it in two).
+    deep = tmp_path / ("a-folder-name-long-enough-to-pass-the-width-of-any-terminal-" * 2)
+    deep.mkdir()
+    scenario = deep / "experiment1.yaml"
+    scenario.write_text((SCENARIOS / "experiment1.yaml").read_text())
+    d = knoxel_cli("demo", scenario, "--data", tmp_path, *FAULT)
     assert d.returncode == 1, d.stderr + d.stdout[-2000:]
-    assert "goal not reached" in _one_line(d.stderr) and "experiment1" in d.stdout
+    assert "goal not reached" in _one_line(d.stderr) and str(scenario) in d.stdout
