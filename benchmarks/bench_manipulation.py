@@ -127,10 +127,11 @@ def _one(job: tuple[str, int]) -> dict:
     return judge(scenario_for(case, seed), case, seed)
 
 
-def run(seeds: int, cases=CASES, jobs: int = 1, echo: bool = True, log: Path | None = None) -> list[dict]:
-    """Every case over seeds 1..``seeds`` (seed-major, so a cut-short run covers every case);
-    ``log``: a JSON-lines file each result is appended to as it comes."""
-    work = [(c, s) for s in range(1, seeds + 1) for c in cases]
+def run(seeds: int, cases=CASES, jobs: int = 1, echo: bool = True, log: Path | None = None,
+        first_seed: int = 1) -> list[dict]:
+    """Every case over seeds ``first_seed``..``seeds`` (seed-major, so a cut-short run covers every
+    case); ``log``: a JSON-lines file each result is appended to as it comes."""
+    work = [(c, s) for s in range(first_seed, seeds + 1) for c in cases]
     t0 = time.perf_counter()
     results = []
     if jobs > 1:
@@ -179,17 +180,19 @@ HEADERS = ["case", "seeds", "steps achieved (truth, end)", ">= 99 %", "demo_step
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=50, help="seeds 1..N per case (default 50)")
+    ap.add_argument("--first-seed", type=int, default=1,
+                    help="start at this seed (to extend an earlier log; tabulate both with --from-log)")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
     ap.add_argument("--log", type=Path, default=None, help="append each result to this JSON-lines file")
-    ap.add_argument("--from-log", type=Path, default=None, help="only tabulate the results of such a file")
+    ap.add_argument("--from-log", type=Path, nargs="+", default=None, help="only tabulate the results of such a file")
     args = ap.parse_args(argv)
     if args.from_log is not None:
-        results = [json.loads(line) for line in args.from_log.read_text().splitlines() if line.strip()]
+        results = [json.loads(line) for f in args.from_log for line in f.read_text().splitlines() if line.strip()]
         print(f"{len({r['seed'] for r in results})} seeds; per case: "
               + ", ".join(f"{c} {sum(r['case'] == c for r in results)}" for c in dict.fromkeys(r['case'] for r in results)))
     else:
-        results = run(args.seeds, args.cases, args.jobs, log=args.log)
+        results = run(args.seeds, args.cases, args.jobs, log=args.log, first_seed=args.first_seed)
     print_table(HEADERS, rows(results))
     for r in results:
         for line in r["failed"]:
