@@ -31,7 +31,14 @@ class PlanningParams(BaseModel):
     timeout: float = Field(60.0, gt=0, description="wall-clock limit of one planner call (s)")
     optimal_budget: float = Field(
         4.0, ge=0,
-        description="time an optimal planner gets to prove its plan optimal before the fallback planner takes over (s); 0: fallback at once",
+        description="time an optimal planner gets to prove its plan optimal before the fallback planner takes over (s): CPU seconds of SymK's search (whole seconds, rounded up; its wall time is limited by timeout), wall seconds for fast-downward-opt; 0: fallback at once",
+    )
+    # Measured (docs/benchmarks.md, "the size rule"): SymK solved sorting and stacking tasks of
+    # up to 528 ground actions within 14 CPU seconds and none of 700 or more within 40 s; above
+    # about twice the largest it ever solved, its budget is time spent for nothing.
+    optimal_size_limit: int = Field(
+        1000, ge=0,
+        description="largest task, in ground actions of its counting form (knoxel.planning.size), an optimal planner is tried on when there is a fallback; a larger one goes to the fallback at once",
     )
     fallback: PlannerName | Literal["none"] = Field(
         "fast-downward",

@@ -14,7 +14,8 @@ symk           symk-opt          counting     quantified (SymK supports axioms)
 ============== ================= ============ =========================================
 
 The default chain (``PlanningParams``): SymK gets ``optimal_budget`` seconds to prove a plan
-optimal; when it has not finished, LAMA (``fast-downward``) plans a committed goal of positive
+optimal, unless the task is larger than ``optimal_size_limit`` ground actions
+(``knoxel.planning.size``), where it is known not to finish; when it has not finished, LAMA (``fast-downward``) plans a committed goal of positive
 literals (``knoxel.planning.committed``), which it solves at 80 objects where the real goal's
 axioms or negated literals make it time out, and then, if that fails, the real goal. The plan
 table says which planner's plan it is and whether it is proven optimal.
@@ -26,6 +27,7 @@ problem with the paper's quantified goals, the one written to problem.pddl.
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from dataclasses import dataclass
@@ -40,6 +42,7 @@ from knoxel.planning.domain import ACTION_KIND
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.goals import grounded
 from knoxel.planning.params import PlanningParams
+from knoxel.planning.size import ground_actions
 from knoxel.planning.task import PlanningTask
 
 ups.get_environment().credits_stream = None
@@ -56,13 +59,16 @@ class PlannerSpec:
     numeric: bool
     ground_goals: bool
     optimal: bool
+    # its budget is CPU seconds of its search (the driver's limit), not wall seconds: whether
+    # it finishes then depends on the task and the machine, not on how busy the machine is
+    cpu_budget: bool = False
 
 
 PLANNERS: dict[str, PlannerSpec] = {
     "fast-downward": PlannerSpec("fast-downward", numeric=False, ground_goals=False, optimal=False),
     "fast-downward-opt": PlannerSpec("fast-downward-opt", numeric=False, ground_goals=True, optimal=True),
     "enhsp": PlannerSpec("enhsp", numeric=True, ground_goals=True, optimal=False),
-    "symk": PlannerSpec("symk-opt", numeric=False, ground_goals=False, optimal=True),
+    "symk": PlannerSpec("symk-opt", numeric=False, ground_goals=False, optimal=True, cpu_budget=True),
 }
 
 
@@ -84,7 +90,12 @@ def _literals_only(problem: ups.Problem) -> bool:
     return all(all(literal(a) for a in (g.args if g.is_and() else [g])) for g in problem.goals)
 
 
-def _engine(spec: PlannerSpec, problem: ups.Problem):
+# Fast Downward's driver (SymK's too) exits with this code when the search used up its CPU
+# time limit (https://www.fast-downward.org/ExitCodes); UP reports it as INTERNAL_ERROR.
+SEARCH_OUT_OF_TIME = "search exit code: 23"
+
+
+def _engine(spec: PlannerSpec, problem: ups.Problem, cpu_budget: float | None = None):
     if spec.engine == "fast-downward-opt" and _literals_only(problem):
         # up-fast-downward's optimal engine moves the goal into the precondition of an extra
         # action, to keep disjunctive goals free of axioms. With a goal of literals only that
@@ -92,28 +103,36 @@ def _engine(spec: PlannerSpec, problem: ups.Problem):
         # variable into a disjunction (3^10 copies of that action in experiment 2). So call
         # the same A*/LM-cut search on the task as it is.
         return ups.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": "astar(lmcut())"})
+    if cpu_budget is not None:
+        # the driver's limit is whole seconds (it rounds down): round up, so a budget is never 0
+        return ups.OneshotPlanner(name=spec.engine, params={"symk_search_time_limit": str(math.ceil(cpu_budget))})
     return ups.OneshotPlanner(name=spec.engine)
 
 
-def _run(task: PlanningTask, planner: str, timeout: float, concepts: list[int] | None = None) -> Attempt:
+def _run(task: PlanningTask, planner: str, timeout: float, concepts: list[int] | None = None,
+         cpu_budget: float | None = None) -> Attempt:
     spec = PLANNERS[planner]
     problem, _ = task.variant(spec.numeric, spec.ground_goals, concepts)
-    return _call(task, spec, problem, timeout)
+    return _call(task, spec, problem, timeout, cpu_budget)
 
 
-def _call(task: PlanningTask, spec: PlannerSpec, problem: ups.Problem, timeout: float) -> Attempt:
+def _call(task: PlanningTask, spec: PlannerSpec, problem: ups.Problem, timeout: float,
+          cpu_budget: float | None = None) -> Attempt:
     start = time.perf_counter()
     with warnings.catch_warnings():
         # ENHSP's declared problem kind does not cover every goal feature: UP warns, it works.
         warnings.filterwarnings("ignore", message="We cannot establish whether")
-        with _engine(spec, problem) as engine:
+        with _engine(spec, problem, cpu_budget) as engine:
             result = engine.solve(problem, timeout=timeout)
     seconds = time.perf_counter() - start
     log = "\n".join(m.message for m in (result.log_messages or []))
+    status = result.status
+    if cpu_budget is not None and status == Status.INTERNAL_ERROR and SEARCH_OUT_OF_TIME in log:
+        status = Status.TIMEOUT
     plan = None
-    if result.status in SOLVED and result.plan is not None:
+    if status in SOLVED and result.plan is not None:
         plan = _to_numeric(task, result.plan)
-    return Attempt(result.status, plan, seconds, log)
+    return Attempt(status, plan, seconds, log)
 
 
 def _run_committed(task: PlanningTask, planner: str, timeout: float) -> Attempt | None:
@@ -174,12 +193,36 @@ def _valid(task: PlanningTask, plan: SequentialPlan) -> tuple[bool, str]:
     return check.status.name == "VALID", str(check.reason)
 
 
+def _fallback(params: PlanningParams) -> str | None:
+    """The planner that takes over from an optimal one, if any."""
+    if PLANNERS[params.planner].optimal and params.fallback not in ("none", params.planner):
+        return params.fallback
+    return None
+
+
+def first_planner(task: PlanningTask, params: PlanningParams | None = None) -> str:
+    """The planner ``solve`` runs first: ``params.planner``, unless it is an optimal planner with
+    a fallback and either its budget is 0 or the task has more than ``optimal_size_limit``
+    ground actions (``size.ground_actions``), too big to prove anything in the budget; then
+    the fallback. A pure function of the task and the parameters, never of the machine.
+    """
+    params = params or task.params
+    fallback = _fallback(params)
+    if fallback is None:
+        return params.planner
+    if min(params.optimal_budget, params.timeout) <= 0 or ground_actions(task) > params.optimal_size_limit:
+        return fallback
+    return params.planner
+
+
 def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFrame:
     """A validated plan for the task as a ``schemas.planning.Plan`` table.
 
     ``params`` (default: the task's) selects the planner, its fallback and their time limits;
     the action costs are the task's. An optimal planner gets ``optimal_budget`` seconds (at
-    most ``timeout``); if it has not finished by then, the fallback planner plans, first a
+    most ``timeout``), or none when there is a fallback and the task has more than
+    ``optimal_size_limit`` ground actions (``size.ground_actions``); if it has not finished
+    by then, the fallback planner plans, first a
     committed goal (``knoxel.planning.committed``), then, if that fails, the real goal, each
     within ``timeout``. The table's ``planner`` column names the planner whose plan it is and
     ``optimal`` says whether that plan is proven optimal.
@@ -202,21 +245,31 @@ def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFr
         raise PlanningError(false, "no object satisfies the target properties for every source object: the goal is false in every state")
 
     spec = PLANNERS[planner]
-    fallback = params.fallback if params.fallback not in ("none", planner) and spec.optimal else None
+    fallback = _fallback(params)
     budget = min(params.optimal_budget, params.timeout) if fallback else params.timeout
     failures: list[str] = []
-    if budget > 0:
-        attempt = _run(task, planner, budget)
+    if first_planner(task, params) == planner:
+        if fallback and spec.cpu_budget:
+            attempt = _run(task, planner, params.timeout, cpu_budget=budget)
+        else:
+            attempt = _run(task, planner, budget)
         if attempt.plan is not None:
             ok, reason = _valid(task, attempt.plan)
             if not ok:
                 raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {reason}")
             return plan_table(task, attempt.plan, planner, attempt.seconds, optimal=spec.optimal)
-        failures.append(_reason(attempt.status, planner, budget))
+        if SEARCH_OUT_OF_TIME in attempt.log:
+            failures.append(f"{planner} used up its CPU budget of {math.ceil(budget)} s (optimal_budget) after "
+                            f"{attempt.seconds:.1f} s wall")
+        else:
+            failures.append(_reason(attempt.status, planner, params.timeout if fallback and spec.cpu_budget else budget))
         if attempt.status in UNSOLVABLE:
             fallback = None  # a proof: no other planner will find a plan
-    else:
+    elif budget <= 0:
         failures.append(f"{planner} not run (optimal_budget 0)")
+    else:
+        failures.append(f"{planner} not run ({ground_actions(task)} ground actions > optimal_size_limit "
+                        f"{params.optimal_size_limit})")
     if fallback:
         spent = 0.0
         for run, what in ((_run_committed, "on the committed goal"), (_run, "")):

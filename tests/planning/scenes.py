@@ -68,6 +68,20 @@ def pallet(object_id: str, desk: str, x: float, y: float, rgb, capacity: int, in
                 r=rgb[0], g=rgb[1], b=rgb[2], x=x, y=y, z=DESK_TOP + 0.025)
 
 
+def sorting_scene(n: int, desks: int) -> tuple[pd.DataFrame, dict[str, tuple[float, float]]]:
+    """n cubes and cylinders (alternating) spread over ``desks`` desks 2.5 m apart, and a bright
+    and a dark pallet of capacity n // 4 on desk1: experiment 2's concepts give formula 4."""
+    origins = {f"desk{k + 1}": (2.5 * k, 0.0) for k in range(desks)}
+    rows = [pallet("bright_pallet_a", "desk1", -0.3, 0.0, (0.92, 0.92, 0.88), n // 4, "bright_pallet"),
+            pallet("dark_pallet_b", "desk1", 0.3, 0.0, (0.15, 0.15, 0.18), n // 4, "dark_pallet")]
+    for i in range(n):
+        shape, desk, slot = ("cube", "cylinder")[i % 2], i % desks, i // desks
+        x = 2.5 * desk - 0.45 + 0.09 * (slot % 11)
+        y = (0.28, 0.19, -0.19, -0.28)[slot // 11 % 4]  # rows clear of the pallets at y = 0
+        rows.append(block(f"{shape}_{i}", f"desk{desk + 1}", x, y, (RED, GREEN, BLUE, YELLOW)[i % 4], shape=shape))
+    return scene_of(rows), origins
+
+
 def scene_of(rows: list[dict]) -> pd.DataFrame:
     df = pd.DataFrame(rows)
     df["capacity"] = df["capacity"].astype("Int64")

@@ -11,8 +11,8 @@ from knoxel.planning.params import PlanningParams
 from knoxel.planning.planners import solve
 from knoxel.planning.task import build_task
 from knoxel.schemas.planning import Plan
-from tests.planning.scenes import (BLUE, EXP1_CONCEPTS, GREEN, RED, TWO_DESKS, block, concepts, desk_origins, pallet,
-                                   replay, reproduction_scene, scenario, scene_of)
+from tests.planning.scenes import (BLUE, EXP1_CONCEPTS, EXP2_CONCEPTS, GREEN, RED, TWO_DESKS, block, concepts,
+                                   desk_origins, replay, reproduction_scene, scenario, scene_of, sorting_scene)
 
 
 def _exp1_final(task, plan):
@@ -78,7 +78,8 @@ def test_jointly_unsolvable_concepts_are_named_together():
     rows = (({"color": "red"}, {"color": "green"}, "on"), ({"color": "red"}, {"color": "blue"}, "on"))
     task = build_task(reproduction_scene(sc), concepts(*rows), "desk2", desk_origins=desk_origins(sc))
     with pytest.raises(PlanningError) as err:
-        solve(task, PlanningParams(planner="fast-downward", timeout=30))
+        # limits far above the ~1 s each run takes: the diagnosis must decide, not time out
+        solve(task, PlanningParams(planner="fast-downward", timeout=120, diagnosis_timeout=120))
     assert err.value.concepts == [0, 1] and "not all together" in str(err.value)
 
 
@@ -126,18 +127,41 @@ def test_fallback_stacks_experiment1_by_the_committed_goal(exp1_task):
 
 def test_fallback_plans_a_scene_with_many_objects_over_four_desks():
     # 12 cubes and 12 cylinders over four desks, two pallets of 6 on the first: formula 4
-    rows = [block(f"{('cube', 'cylinder')[i % 2]}_{i}", f"desk{i % 4 + 1}", 2.5 * (i % 4) - 0.45 + 0.09 * (i // 4), 0.28,
-                  RED, shape=("cube", "cylinder")[i % 2]) for i in range(24)]
-    rows += [pallet("bright_pallet_a", "desk1", -0.3, 0.0, (0.92, 0.92, 0.88), 6, "bright_pallet"),
-             pallet("dark_pallet_b", "desk1", 0.3, 0.0, (0.15, 0.15, 0.18), 6, "dark_pallet")]
-    origins = {f"desk{k + 1}": (2.5 * k, 0.0) for k in range(4)}
-    rows_c = (({"shape": "cube"}, {"instance_of": "bright_pallet"}, "in"),
-              ({"shape": "cylinder"}, {"instance_of": "dark_pallet"}, "in"))
-    task = build_task(scene_of(rows), concepts(*rows_c), "desk1", desk_origins=origins)
+    scene, origins = sorting_scene(24, 4)
+    task = build_task(scene, concepts(*EXP2_CONCEPTS), "desk1", desk_origins=origins)
     assert list(task.goals_table.formula) == ["F4", "F4"]
     plan = Plan.validate(solve(task, PlanningParams(optimal_budget=0, timeout=120)))
     assert not plan.optimal.any()
     _sorted_into_pallets(task, plan)
+
+
+@pytest.fixture(scope="module")
+def eighty_task():
+    """80 cubes and cylinders over 8 desks, two pallets of 20 on desk1: the issue-13 scale."""
+    scene, origins = sorting_scene(80, 8)
+    return build_task(scene, concepts(*EXP2_CONCEPTS), "desk1", desk_origins=origins)
+
+
+def test_the_default_chain_gives_eighty_objects_a_validated_plan_not_marked_optimal(eighty_task):
+    # the default parameters: the task is above the size limit, so SymK is not even tried and
+    # nothing here depends on how fast the machine is
+    plan = Plan.validate(solve(eighty_task))
+    assert set(plan.planner) == {"fast-downward"} and not plan.optimal.any()
+    _sorted_into_pallets(eighty_task, plan)
+    # a pick and a place per object put away (40), a round trip per object fetched from
+    # another desk: desk1 holds 5 cubes and 5 cylinders, so 30 are fetched
+    move, handle = PlanningParams().costs.move, PlanningParams().costs.pick + PlanningParams().costs.place
+    assert plan.cost.sum() >= 40 * handle + 30 * 2 * move
+
+
+def test_a_skipped_optimal_planner_is_named_with_the_size_that_ruled_it_out(eighty_task):
+    # the fallback given 1 ms (no planner process starts in that time): the error says SymK was
+    # not run because of the task's size, not that it timed out
+    with pytest.raises(PlanningError) as err:
+        solve(eighty_task, PlanningParams(timeout=0.001, diagnosis_timeout=0.001))
+    msg = err.value.message
+    assert "symk not run (" in msg and "ground actions > optimal_size_limit 1000)" in msg
+    assert "symk timed out" not in msg and "fast-downward timed out after 0.001 s on the committed goal" in msg
 
 
 def _reds(n_per_desk: int):
@@ -152,13 +176,15 @@ def test_indistinguishable_source_and_target_read_the_relation_symmetrically():
     goal = task.goals[0]
     assert goal.symmetric and goal.formula == "F3"
     assert "(or (on ?x ?y) (on ?y ?x))" in task.goals_table.goal_pddl[0]
+    # no fallback: SymK's plan whatever the machine's speed (with one, a slow SymK would hand over)
     for planner in ("symk", "enhsp"):
-        plan = solve(task, PlanningParams(planner=planner))
+        plan = solve(task, PlanningParams(planner=planner, fallback="none", timeout=120))
         facts = replay(plan, set(task.state.relations))
         reds = [t.name for t in task.state.things if t.name.startswith("r")]
         for r in reds:  # every red block is on or under another red block
             assert any(rel == "on" and r in (x, y) and {x, y} <= set(reds) for rel, x, y in facts), (planner, r)
-    assert solve(task).cost.sum() == 14  # one stack per desk: two picks, two places, one move
+    # one stack per desk: two picks, two places, one move
+    assert solve(task, PlanningParams(fallback="none", timeout=120)).cost.sum() == 14
     # a single red block has no other red block to pair with
     one = scene_of([block("r", "desk1", 0, 0, RED), block("b", "desk1", 0.2, 0, BLUE)])
     lone = build_task(one, concepts(({"color": "red"}, {"color": "red"}, "on")), "desk1", desk_origins=TWO_DESKS)
