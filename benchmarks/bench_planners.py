@@ -3,11 +3,14 @@
     python benchmarks/bench_planners.py [--timeout 30] [--planners symk,fast-downward,...]
     python benchmarks/bench_planners.py --scaling [--objects 10,20,40,80] [--desks 2,4,8]
 
-``--scaling``: the default planning chain (``PlanningParams()``: SymK within its optimal budget,
-else LAMA) on every objects x desks scene, wall time including validation beside the target
-(a validated plan within 10 s at 80 objects and 8 desks), the planner whose plan it is, whether
-it is proven optimal, and its cost against the best plan known for the scene: the cheapest of
-the default's and of each single planner given ``--timeout`` seconds.
+``--scaling``: the default planning chain (``PlanningParams()``: SymK within its optimal budget
+unless the task is above the size limit, else LAMA) on every objects x desks scene: the time to
+build the task from the scene table (perceived state, goals, PDDL) and the time to plan and
+validate, their sum beside the target (a validated plan within 10 s at 80 objects and 8 desks),
+the task's ground actions, the planner whose plan it is, whether it is proven optimal, and its
+cost against the best plan known for the scene: the cheapest of the default's and of each single
+planner given ``--timeout`` seconds. The 1-min load average is printed beside each row: the
+machine is shared, and the CPU seconds say how much of the wall time was waiting for a core.
 
 Generated problems: N objects (half cubes, half cylinders, random colours) spread over D desks,
 a bright and a dark pallet of capacity N/4 each on the first desk, the concepts of experiment 2
@@ -19,6 +22,7 @@ shown as "timeout". Every plan shown was validated against the numeric, quantifi
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import sys
 import time
@@ -33,6 +37,7 @@ from benchmarks._table import print_table  # noqa: E402
 from knoxel.planning.errors import PlanningError  # noqa: E402
 from knoxel.planning.params import PlanningParams  # noqa: E402
 from knoxel.planning.planners import PLANNERS, solve  # noqa: E402
+from knoxel.planning.size import ground_actions  # noqa: E402
 from knoxel.planning.task import build_task  # noqa: E402
 from knoxel.scenario import load_scenario  # noqa: E402
 
@@ -113,8 +118,8 @@ def run(label: str, scene, robot, origins, cs, planners, timeout: float, echo: b
 
 
 TARGET_SECONDS = 10.0  # a validated plan at 80 objects and 8 desks (issue 13)
-SCALING_HEADERS = ["objects", "desks", "default chain wall (cpu) s", "planner", "proven optimal", "cost", "best known",
-                   "gap", "lower bound", "target"]
+SCALING_HEADERS = ["objects", "desks", "ground actions", "build s", "plan + validate s (cpu)", "total s", "planner",
+                   "proven optimal", "cost", "best known", "gap", "lower bound", "target", "load"]
 
 
 def sorting_lower_bound(scene: pd.DataFrame, costs=None) -> float:
@@ -157,8 +162,11 @@ def scaling(objects: list[int], desks: list[int], timeout: float, echo: bool = T
     for n in objects:
         for d in desks:
             scene, robot, origins, cs = sorting_scene(n, d)
+            start = time.perf_counter()
             task = build_task(scene, cs, robot, desk_origins=origins)
+            build = time.perf_counter() - start
             cost, wall, plan, cpu = _cost(task, PlanningParams())
+            total = build + wall
             known = {"default": cost}
             for planner in PLANNERS:
                 known[planner] = _cost(task, PlanningParams(planner=planner, timeout=timeout, fallback="none",
@@ -168,16 +176,52 @@ def scaling(objects: list[int], desks: list[int], timeout: float, echo: bool = T
             by = ",".join(k for k, v in found.items() if v == best)
             gap = "-" if cost is None or not best else f"{100 * (cost - best) / best:.0f}%"
             bound = sorting_lower_bound(scene)
-            target = "-" if (n, d) != (80, 8) else ("met" if cost is not None and wall <= TARGET_SECONDS else "MISSED") + \
+            target = "-" if (n, d) != (80, 8) else ("met" if cost is not None and total <= TARGET_SECONDS else "MISSED") + \
                 f" (<= {TARGET_SECONDS:g} s)"
-            row = dict(objects=n, desks=d, wall=f"{wall:.1f} (cpu {cpu:.1f})", planner=plan.planner.iloc[0] if plan is not None else "failed",
+            row = dict(objects=n, desks=d, ground=ground_actions(task), build=f"{build:.1f}", wall=f"{wall:.1f} (cpu {cpu:.1f})",
+                       total=f"{total:.1f}", planner=plan.planner.iloc[0] if plan is not None else "failed",
                        optimal=str(bool(plan.optimal.iloc[0])) if plan is not None else "-",
                        cost=f"{cost:g}" if cost is not None else "-", best=f"{best:g} ({by})" if best else "-",
                        gap=gap, bound=f"{bound:g}" + (f" (cost +{100 * (cost - bound) / bound:.0f}%)" if cost is not None else ""),
-                       target=target)
+                       target=target, load=f"{os.getloadavg()[0]:.1f}")
             if echo:
                 print(" | ".join(str(v) for v in row.values()), flush=True)
             out.append(row)
+    return out
+
+
+def paper_default_chain() -> dict[str, pd.DataFrame]:
+    """The default chain's plan on each paper scene (they must stay SymK's, proven optimal)."""
+    out = {}
+    for name in PAPER_CONCEPTS:
+        scene, robot, origins, cs = paper_scene(name)
+        out[name] = solve(build_task(scene, cs, robot, desk_origins=origins), PlanningParams())
+    return out
+
+
+def target_rows(scaling_rows: list[dict], paper: dict[str, pd.DataFrame] | None = None) -> list[list[str]]:
+    """Issue 13's planning figures as ``[figure, measured, target, "yes"/"no"]``.
+
+    ``scaling_rows``: ``scaling(...)``'s rows (must include 80 objects over 8 desks);
+    ``paper``: ``paper_default_chain()`` (measured here when not given).
+    """
+    paper = paper if paper is not None else paper_default_chain()
+    out = []
+    big = next(r for r in scaling_rows if (r["objects"], r["desks"]) == (80, 8))
+    ok = big["planner"] != "failed" and float(big["total"]) <= TARGET_SECONDS
+    out.append(["planning: validated plan, 80 objects over 8 desks (build + plan + validate, wall)",
+                f"{big['total']} s ({big['planner']}, load {big['load']})", f"<= {TARGET_SECONDS:g} s", "yes" if ok else "no"])
+    out.append(["planning: cost gap to the best known plan, 80 objects over 8 desks",
+                f"{big['gap']} (cost {big['cost']}, best {big['best']}, lower bound {big['bound']})", "printed",
+                "yes" if big["gap"] != "-" else "no"])
+    solved = sum(1 for r in scaling_rows if r["planner"] != "failed")
+    out.append(["planning: validated plan at 10-80 objects over 2-8 desks", f"{solved}/{len(scaling_rows)} scenes",
+                f"{len(scaling_rows)}/{len(scaling_rows)}", "yes" if solved == len(scaling_rows) else "no"])
+    for name, plan in paper.items():
+        planner, optimal = plan.planner.iloc[0], bool(plan.optimal.iloc[0])
+        out.append([f"planning: {name}, default chain", f"{planner}, proven optimal {optimal}, cost {plan.cost.sum():g}, "
+                    f"{plan.planning_time.iloc[0]:.1f} s", "symk, proven optimal",
+                    "yes" if planner == "symk" and optimal else "no"])
     return out
 
 
@@ -195,6 +239,9 @@ def main(argv=None) -> None:
         rows = scaling([int(v) for v in args.objects.split(",")], [int(v) for v in args.desks.split(",")], args.timeout)
         print()
         print_table(SCALING_HEADERS, [list(r.values()) for r in rows])
+        if any((r["objects"], r["desks"]) == (80, 8) for r in rows):
+            print("\nissue 13 targets:\n")
+            print_table(["figure", "measured", "target", "met"], target_rows(rows))
         return
     planners = args.planners.split(",")
     rows = []

@@ -13,7 +13,8 @@
 * The projection search, pruned against exhaustive (``bench_projection_search.py``, small sizes).
 * The planners against each other on the paper's scenes (``bench_planners.py``), and the
   default planning chain on 10-80 objects over 2-8 desks with the cost gap to the best known
-  plan (``bench_planners.py --scaling``).
+  plan (``bench_planners.py --scaling``); its issue-13 figures also go to the last table,
+  "issue 13 targets" (figure, measured, target, met).
 * A warm ``knoxel run`` on the shared background Prefect server beside a bare
   ``python -c "import prefect"`` measured in the same run (``bench_warm.py``).
 * Manipulation over many seeds (``bench_manipulation.py``): towers, pallets, the paper's
@@ -171,12 +172,13 @@ def planner_rows(timeout: float) -> list[list[str]]:
     return rows
 
 
-def scaling_rows(timeout: float) -> list[list[str]]:
+def scaling_rows(scaling: list[dict]) -> list[list[str]]:
     out = []
-    for r in bench_planners.scaling([10, 20, 40, 80], [2, 4, 8], timeout, echo=False):
+    for r in scaling:
         out.append(["planning chain (default)", f"{r['objects']} objects, {r['desks']} desks", "-", "-",
-                     f"{r['wall']} s wall incl. validation, {r['planner']}, proven optimal {r['optimal']}, cost {r['cost']}, "
-                     f"best known {r['best']}, gap {r['gap']}, lower bound {r['bound']}" + (f"; target {r['target']}" if r["target"] != "-" else "")])
+                     f"{r['total']} s wall (build {r['build']} + plan and validate {r['wall']}), {r['ground']} ground actions, "
+                     f"{r['planner']}, proven optimal {r['optimal']}, cost {r['cost']}, best known {r['best']}, gap {r['gap']}, "
+                     f"lower bound {r['bound']}, load {r['load']}" + (f"; target {r['target']}" if r["target"] != "-" else "")])
     return out
 
 
@@ -198,6 +200,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[list[str]] = []
+    targets: list[list[str]] = []  # issue 13's figures: [figure, measured, target, "yes"/"no"]
     if not args.skip_runs:
         root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
         rows += pipeline_rows(root)
@@ -208,12 +211,16 @@ def main(argv=None) -> None:
     print("  planners ...", file=sys.stderr, flush=True)
     rows += planner_rows(args.planner_timeout)
     print("  planning chain, 10-80 objects ...", file=sys.stderr, flush=True)
-    rows += scaling_rows(min(args.planner_timeout, 10.0))
+    scaling = bench_planners.scaling([10, 20, 40, 80], [2, 4, 8], min(args.planner_timeout, 10.0), echo=False)
+    rows += scaling_rows(scaling)
+    targets += bench_planners.target_rows(scaling)
     print("  warm run on the shared server ...", file=sys.stderr, flush=True)
     rows += warm_rows()
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)
+    print("\nissue 13 targets:\n")
+    print_table(["figure", "measured", "target", "met"], targets)
     if args.manipulation_seeds > 0:
         print("  manipulation ...", file=sys.stderr, flush=True)
         results = bench_manipulation.run(args.manipulation_seeds, jobs=args.manipulation_jobs)
