@@ -13,12 +13,14 @@ enhsp          enhsp             numeric      grounded (ENHSP mishandles numeric
 symk           symk-opt          counting     quantified (SymK supports axioms)
 ============== ================= ============ =========================================
 
-The default chain (``PlanningParams``): SymK gets ``optimal_budget`` seconds to prove a plan
-optimal, unless the task is larger than ``optimal_size_limit`` ground actions
-(``knoxel.planning.size``), where it is known not to finish; when it has not finished, LAMA (``fast-downward``) plans a committed goal of positive
-literals (``knoxel.planning.committed``), which it solves at 80 objects where the real goal's
-axioms or negated literals make it time out, and then, if that fails, the real goal. The plan
-table says which planner's plan it is and whether it is proven optimal.
+The default chain (``PlanningParams``): SymK gets ``optimal_budget`` CPU seconds of search to
+prove a plan optimal (the driver's own limit, so how busy the machine is does not decide), unless
+the task has more than ``optimal_size_limit`` ground actions (``knoxel.planning.size``): far
+beyond anything SymK was measured to solve, it is not tried. When it is not tried or has not
+finished, LAMA (``fast-downward``) plans a committed goal of positive literals
+(``knoxel.planning.committed``), which it solves at 80 objects where the real goal's axioms or
+negated literals make it time out, and then, if that fails, the real goal. The plan table says
+which planner's plan it is and whether it is proven optimal.
 
 The returned plan is mapped back to the numeric model (dropping the counting form's trailing
 count parameters) and validated with UP's PlanValidator against ``task.problem``: the numeric
@@ -219,12 +221,12 @@ def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFr
     """A validated plan for the task as a ``schemas.planning.Plan`` table.
 
     ``params`` (default: the task's) selects the planner, its fallback and their time limits;
-    the action costs are the task's. An optimal planner gets ``optimal_budget`` seconds (at
-    most ``timeout``), or none when there is a fallback and the task has more than
-    ``optimal_size_limit`` ground actions (``size.ground_actions``); if it has not finished
-    by then, the fallback planner plans, first a
-    committed goal (``knoxel.planning.committed``), then, if that fails, the real goal, each
-    within ``timeout``. The table's ``planner`` column names the planner whose plan it is and
+    the action costs are the task's. With a fallback, an optimal planner gets ``optimal_budget``
+    seconds (CPU seconds of SymK's search within ``timeout`` wall; wall seconds, at most
+    ``timeout``, for the others), or none when the task has more than ``optimal_size_limit``
+    ground actions (``first_planner``); if it has not finished by then, the fallback planner
+    plans, first a committed goal (``knoxel.planning.committed``), then, if that fails, the
+    real goal, each within ``timeout``. The table's ``planner`` column names the planner whose plan it is and
     ``optimal`` says whether that plan is proven optimal.
 
     Raises ``PlanningError`` naming the concept(s) at fault when a goal is false in every
@@ -249,20 +251,19 @@ def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFr
     budget = min(params.optimal_budget, params.timeout) if fallback else params.timeout
     failures: list[str] = []
     if first_planner(task, params) == planner:
-        if fallback and spec.cpu_budget:
-            attempt = _run(task, planner, params.timeout, cpu_budget=budget)
-        else:
-            attempt = _run(task, planner, budget)
+        cpu = bool(fallback) and spec.cpu_budget  # the budget is CPU seconds; timeout stays the wall limit
+        wall = params.timeout if cpu else budget
+        attempt = _run(task, planner, wall, cpu_budget=budget if cpu else None)
         if attempt.plan is not None:
             ok, reason = _valid(task, attempt.plan)
             if not ok:
                 raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {reason}")
             return plan_table(task, attempt.plan, planner, attempt.seconds, optimal=spec.optimal)
-        if SEARCH_OUT_OF_TIME in attempt.log:
+        if cpu and attempt.status == Status.TIMEOUT and SEARCH_OUT_OF_TIME in attempt.log:
             failures.append(f"{planner} used up its CPU budget of {math.ceil(budget)} s (optimal_budget) after "
                             f"{attempt.seconds:.1f} s wall")
         else:
-            failures.append(_reason(attempt.status, planner, params.timeout if fallback and spec.cpu_budget else budget))
+            failures.append(_reason(attempt.status, planner, wall))
         if attempt.status in UNSOLVABLE:
             fallback = None  # a proof: no other planner will find a plan
     elif budget <= 0:

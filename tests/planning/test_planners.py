@@ -5,10 +5,11 @@ from __future__ import annotations
 from collections import Counter
 
 import pytest
+from unified_planning.engines import PlanGenerationResultStatus as Status
 
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.params import PlanningParams
-from knoxel.planning.planners import solve
+from knoxel.planning.planners import SEARCH_OUT_OF_TIME, _run, solve
 from knoxel.planning.task import build_task
 from knoxel.schemas.planning import Plan
 from tests.planning.scenes import (BLUE, EXP1_CONCEPTS, EXP2_CONCEPTS, GREEN, RED, TWO_DESKS, block, concepts,
@@ -162,6 +163,19 @@ def test_a_skipped_optimal_planner_is_named_with_the_size_that_ruled_it_out(eigh
     msg = err.value.message
     assert "symk not run (" in msg and "ground actions > optimal_size_limit 1000)" in msg
     assert "symk timed out" not in msg and "fast-downward timed out after 0.001 s on the committed goal" in msg
+
+
+def test_symk_stops_at_its_cpu_budget_and_the_chain_hands_over():
+    # 40 objects over 4 desks: SymK found no plan for 20 objects within 40 s (docs/benchmarks.md),
+    # so one CPU second of search is out of reach on any machine; the size limit is lifted so
+    # that SymK is tried at all
+    scene, origins = sorting_scene(40, 4)
+    task = build_task(scene, concepts(*EXP2_CONCEPTS), "desk1", desk_origins=origins)
+    attempt = _run(task, "symk", 120, cpu_budget=1)
+    assert attempt.status == Status.TIMEOUT and attempt.plan is None and SEARCH_OUT_OF_TIME in attempt.log
+    plan = Plan.validate(solve(task, PlanningParams(optimal_size_limit=10 ** 6, optimal_budget=1, timeout=120)))
+    assert set(plan.planner) == {"fast-downward"} and not plan.optimal.any()
+    _sorted_into_pallets(task, plan)
 
 
 def _reds(n_per_desk: int):
