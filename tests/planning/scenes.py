@@ -89,6 +89,20 @@ def scene_of(rows: list[dict]) -> pd.DataFrame:
 
 
 RED, GREEN, BLUE, YELLOW = (0.85, 0.10, 0.10), (0.10, 0.70, 0.20), (0.10, 0.20, 0.85), (0.95, 0.85, 0.10)
+ORANGE = (0.95, 0.45, 0.10)
+
+
+def stacked_scene() -> pd.DataFrame:
+    """A tower of three (a, b, c) and a pallet holding d on desk1, a lone block e on desk2."""
+    return scene_of([
+        block("a", "desk1", -0.30, 0.20, GREEN),
+        block("b", "desk1", -0.30 + 0.004, 0.20 - 0.003, YELLOW, z=DESK_TOP + 0.075),  # on a
+        block("c", "desk1", -0.30, 0.20 + 0.002, ORANGE, z=DESK_TOP + 0.125),  # on b
+        pallet("p", "desk1", 0.20, 0.0, (0.92, 0.92, 0.88), capacity=4, instance_of="bright_pallet"),
+        block("d", "desk1", 0.25, 0.05, BLUE, z=DESK_TOP + 0.030),  # in p
+        block("e", "desk2", 2.5, 0.0, RED),
+    ])
+
 TWO_DESKS = {"desk1": (0.0, 0.0), "desk2": (2.5, 0.0)}
 
 

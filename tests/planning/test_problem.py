@@ -5,31 +5,17 @@ from __future__ import annotations
 import pytest
 
 from knoxel.planning.problem import perceive_state
-from tests.planning.scenes import BLUE, DESK_TOP, GREEN, RED, TWO_DESKS, YELLOW, block, pallet, scene_of
-
-ORANGE = (0.95, 0.45, 0.10)
-
-
-def _stacked_scene():
-    return scene_of([
-        block("a", "desk1", -0.30, 0.20, GREEN),
-        block("b", "desk1", -0.30 + 0.004, 0.20 - 0.003, YELLOW, z=DESK_TOP + 0.075),  # on a
-        block("c", "desk1", -0.30, 0.20 + 0.002, ORANGE, z=DESK_TOP + 0.125),  # on b
-        pallet("p", "desk1", 0.20, 0.0, (0.92, 0.92, 0.88), capacity=4, instance_of="bright_pallet"),
-        block("d", "desk1", 0.25, 0.05, BLUE, z=DESK_TOP + 0.030),  # in p
-        block("e", "desk2", 2.5, 0.0, RED),
-    ])
-
+from tests.planning.scenes import GREEN, RED, TWO_DESKS, block, scene_of, stacked_scene
 
 def test_relations_from_perceived_positions():
-    state = perceive_state(_stacked_scene(), "desk2", TWO_DESKS)
+    state = perceive_state(stacked_scene(), "desk2", TWO_DESKS)
     assert state.relations == {("on", "b", "a"), ("on", "c", "b"), ("in", "d", "p")}
     assert state.amount("a") == 1 and state.amount("p") == 1 and state.amount("e") == 0
     assert state.thing("p").capacity == 4 and state.thing("a").capacity == 1
 
 
 def test_colours_are_grounded_from_perceived_rgb():
-    state = perceive_state(_stacked_scene(), "desk2", TWO_DESKS)
+    state = perceive_state(stacked_scene(), "desk2", TWO_DESKS)
     assert state.thing("c").properties["color"] == "red"  # orange is perceived as red (5.1)
     assert state.thing("b").properties["color"] == "yellow"
     assert state.thing("a").properties["shape"] == "cube"
@@ -39,7 +25,7 @@ def test_initial_facts_in_the_problem(exp1_task):
     from knoxel.planning.task import build_task
     from tests.planning.scenes import concepts
 
-    task = build_task(_stacked_scene(), concepts(({"color": "red"}, {"color": "blue"}, "on")), "desk2",
+    task = build_task(stacked_scene(), concepts(({"color": "red"}, {"color": "blue"}, "on")), "desk2",
                       desk_origins=TWO_DESKS)
     text = task.problem_pddl
     for fact in ("(on b a)", "(on c b)", "(in d p)", "(= (amount p) 1)", "(= (capacity p) 4)",
@@ -60,8 +46,8 @@ def test_named_place_is_occupied_from_position():
 
 def test_bad_inputs_are_refused():
     with pytest.raises(ValueError, match="robot desk"):
-        perceive_state(_stacked_scene(), "desk9", TWO_DESKS)
+        perceive_state(stacked_scene(), "desk9", TWO_DESKS)
     with pytest.raises(ValueError, match="desk_origins"):
-        perceive_state(_stacked_scene(), "desk1", None, places=[(0.1, 0.1)])
+        perceive_state(stacked_scene(), "desk1", None, places=[(0.1, 0.1)])
     with pytest.raises(ValueError, match="names of the PDDL model"):
         perceive_state(scene_of([block("clear", "desk1", 0, 0, RED)]), "desk1", TWO_DESKS)

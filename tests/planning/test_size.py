@@ -11,8 +11,7 @@ from knoxel.planning.params import PlanningParams
 from knoxel.planning.planners import first_planner
 from knoxel.planning.size import ground_actions
 from knoxel.planning.task import build_task
-from tests.planning.scenes import TWO_DESKS, concepts, sorting_scene
-from tests.planning.test_problem import _stacked_scene
+from tests.planning.scenes import TWO_DESKS, concepts, sorting_scene, stacked_scene
 
 
 def _grounded_by_fast_downward(task) -> int:
@@ -33,7 +32,7 @@ STACKED_CONCEPTS = [
 @pytest.mark.parametrize("rows", STACKED_CONCEPTS, ids=["on", "in", "at"])
 def test_ground_actions_are_those_fast_downward_keeps_on_a_stacked_scene(rows):
     # a tower of three, a block in a pallet, a block on another desk: every relation initially
-    task = build_task(_stacked_scene(), concepts(*rows), "desk1", desk_origins=TWO_DESKS)
+    task = build_task(stacked_scene(), concepts(*rows), "desk1", desk_origins=TWO_DESKS)
     assert {r for r, _, _ in task.state.relations} == {"on", "in"}
     assert ground_actions(task) == _grounded_by_fast_downward(task)
 
