@@ -50,9 +50,14 @@ def default_plans(exp1_task, exp2_task):
 def test_default_planner_is_optimal_on_both_paper_scenes(default_plans, exp1_task, exp2_task):
     p1, p2 = default_plans
     assert set(p1.planner) == set(p2.planner) == {"symk"} and p1.optimal.all() and p2.optimal.all()
-    opt = PlanningParams(planner="fast-downward-opt", timeout=90)
-    assert p1.cost.sum() == solve(exp1_task, opt).cost.sum() == 26
-    assert p2.cost.sum() == solve(exp2_task, opt).cost.sum() == 136
+    # the optimum by another optimal planner (A*/LM-cut), with no fallback: with one, a
+    # satisficing plan of the same cost could stand in for the proof (experiment 2 takes
+    # A*/LM-cut ~20 s at load 7, hence the generous limit)
+    opt = PlanningParams(planner="fast-downward-opt", fallback="none", timeout=600)
+    o1, o2 = solve(exp1_task, opt), solve(exp2_task, opt)
+    assert set(o1.planner) == set(o2.planner) == {"fast-downward-opt"} and o1.optimal.all() and o2.optimal.all()
+    assert p1.cost.sum() == o1.cost.sum() == 26
+    assert p2.cost.sum() == o2.cost.sum() == 136
     # moving costs more than handling, so the optimal plans move as little as possible
     assert (p1.action == "move").sum() == 2  # fetch the green prism to desk2 and stack there
 
