@@ -207,15 +207,21 @@ def target_rows(scaling_rows: list[dict], paper: dict[str, pd.DataFrame] | None 
     """
     paper = paper if paper is not None else paper_default_chain()
     out = []
-    big = next(r for r in scaling_rows if (r["objects"], r["desks"]) == (80, 8))
-    ok = big["planner"] != "failed" and float(big["total"]) <= TARGET_SECONDS
-    out.append(["planning: validated plan, 80 objects over 8 desks (build + plan + validate, wall)",
-                f"{big['total']} s ({big['planner']}, load {big['load']})", f"<= {TARGET_SECONDS:g} s", "yes" if ok else "no"])
-    out.append(["planning: cost gap to the best known plan, 80 objects over 8 desks",
-                f"{big['gap']} (cost {big['cost']}, best {big['best']}, lower bound {big['bound']})", "printed",
-                "yes" if big["gap"] != "-" else "no"])
+    big = next((r for r in scaling_rows if (r["objects"], r["desks"]) == (80, 8)), None)
+    if big is None:
+        out.append(["planning: validated plan, 80 objects over 8 desks", "not measured", f"<= {TARGET_SECONDS:g} s", "no"])
+    else:
+        ok = big["planner"] != "failed" and float(big["total"]) <= TARGET_SECONDS
+        out.append(["planning: validated plan, 80 objects over 8 desks (build + plan + validate, wall)",
+                    f"{big['total']} s ({big['planner']}, load {big['load']})", f"<= {TARGET_SECONDS:g} s",
+                    "yes" if ok else "no"])
+        out.append(["planning: cost gap to the best known plan, 80 objects over 8 desks",
+                    f"{big['gap']} (cost {big['cost']}, best {big['best']}, lower bound {big['bound']})", "printed",
+                    "yes" if big["gap"] != "-" else "no"])
     solved = sum(1 for r in scaling_rows if r["planner"] != "failed")
-    out.append(["planning: validated plan at 10-80 objects over 2-8 desks", f"{solved}/{len(scaling_rows)} scenes",
+    ns, ds = sorted({r["objects"] for r in scaling_rows}), sorted({r["desks"] for r in scaling_rows})
+    sizes = f"{','.join(map(str, ns))} objects over {','.join(map(str, ds))} desks"
+    out.append([f"planning: validated plan at {sizes}", f"{solved}/{len(scaling_rows)} scenes",
                 f"{len(scaling_rows)}/{len(scaling_rows)}", "yes" if solved == len(scaling_rows) else "no"])
     for name, plan in paper.items():
         planner, optimal = plan.planner.iloc[0], bool(plan.optimal.iloc[0])
@@ -239,9 +245,8 @@ def main(argv=None) -> None:
         rows = scaling([int(v) for v in args.objects.split(",")], [int(v) for v in args.desks.split(",")], args.timeout)
         print()
         print_table(SCALING_HEADERS, [list(r.values()) for r in rows])
-        if any((r["objects"], r["desks"]) == (80, 8) for r in rows):
-            print("\nissue 13 targets:\n")
-            print_table(["figure", "measured", "target", "met"], target_rows(rows))
+        print("\nissue 13 targets:\n")
+        print_table(["figure", "measured", "target", "met"], target_rows(rows))
         return
     planners = args.planners.split(",")
     rows = []
