@@ -33,13 +33,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
-import pandas as pd
+from typing import TYPE_CHECKING
+
 import yaml
-from kedro.io import DataCatalog
-from kedro.io.core import generate_timestamp
 from pydantic import BaseModel, ConfigDict
 
 from knoxel.errors import ArtifactError, InputError, StoreBusyError
+
+if TYPE_CHECKING:  # imported where used: a warm run reads manifests only, never a table
+    import pandas as pd
+    from kedro.io import DataCatalog
 
 CATALOG_PATH = Path(__file__).resolve().parent / "catalog.yaml"  # package data (in the repo: a link to ../catalog.yaml)
 MANIFEST = "manifest.json"
@@ -343,7 +346,7 @@ class Store:
         mkdir is atomic, so two runs writing at once can never take the same version.
         """
         for _ in range(100):
-            version = generate_timestamp()
+            version = _timestamp()
             made = []
             try:
                 for name in names:
@@ -381,7 +384,7 @@ class Store:
     def record_run(self, record: dict[str, Any]) -> Path:
         runs = self.root / RUNS
         runs.mkdir(parents=True, exist_ok=True)
-        name = f"{generate_timestamp()}-{uuid.uuid4().hex[:6]}.json"
+        name = f"{_timestamp()}-{uuid.uuid4().hex[:6]}.json"
         tmp = runs / f".{name}.tmp"
         tmp.write_text(json.dumps(record, indent=2, sort_keys=True, default=str))
         os.replace(tmp, runs / name)
@@ -410,6 +413,8 @@ class Store:
 
     # -- internals ----------------------------------------------------------------------
     def _kedro(self, entry: Entry, root: Path, load_version: str | None = None, save_version: str | None = None) -> DataCatalog:
+        from kedro.io import DataCatalog
+
         cfg = dict(entry.kedro, filepath=str(root / entry.kedro["filepath"]), versioned=True)
         return DataCatalog.from_config(
             {entry.name: cfg},
@@ -419,6 +424,7 @@ class Store:
 
     @staticmethod
     def _validate(entry: Entry, df: Any, what: str) -> pd.DataFrame:
+        import pandas as pd
         import pandera.errors
         from knoxel.schemas import SCHEMAS
 
@@ -468,6 +474,13 @@ class Store:
                 yield
             finally:
                 fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _timestamp() -> str:
+    """A new version string, Kedro's format (``generate_timestamp``)."""
+    from kedro.io.core import generate_timestamp
+
+    return generate_timestamp()
 
 
 def refs_by_name(refs: Iterable[ArtifactRef]) -> dict[str, str]:

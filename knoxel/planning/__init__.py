@@ -7,22 +7,20 @@ Pure library code: functions return PDDL text and tables; the caller stores them
     task.goals_table                      # schemas.planning.Goals: formula F3/F4 per concept
     plan = solve(task)                    # schemas.planning.Plan, validated; or PlanningError
 
-Imported lazily (PEP 562): ``knoxel.planning.params`` and the other light modules are read by
-the config and the CLI, which must not pay for unified-planning's import when nothing plans.
+Names are imported on first use (``knoxel._lazy``): ``knoxel.planning.params`` and the other
+light modules are read by the config and the CLI, which must not pay for unified-planning's
+import when nothing plans.
 """
 
-from importlib import import_module
+from typing import TYPE_CHECKING
 
-_WHERE = {
-    "build_model": "domain", "domain_pddl": "domain", "PlanningError": "errors", "ActionCosts": "params",
-    "PlanningParams": "params", "PLANNERS": "planners", "solve": "planners", "PlanningTask": "task",
-    "build_task": "task",
-}
+from knoxel._lazy import lazy_exports
 
-__all__ = sorted(_WHERE)
+if TYPE_CHECKING:
+    from knoxel.planning.domain import build_model, domain_pddl
+    from knoxel.planning.errors import PlanningError
+    from knoxel.planning.params import ActionCosts, PlanningParams
+    from knoxel.planning.planners import PLANNERS, solve
+    from knoxel.planning.task import PlanningTask, build_task
 
-
-def __getattr__(name: str):
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(import_module(f"{__name__}.{_WHERE[name]}"), name)
+__getattr__, __dir__, __all__ = lazy_exports(__name__, __file__)

@@ -10,22 +10,23 @@ Pure library code: no orchestration and no file paths.
   skills aimed where it perceives things; no true pose.
 - ``observe`` (camera.py): eq. (2) noise on true poses.
 - ``build_reproduction``, ``perceive_scene``, ``true_scene`` (reproduction.py).
+
+Names are imported on first use (``knoxel._lazy``): the config reads ``knoxel.sim.params``
+without importing pybullet. The modules that import pybullet silence its banner themselves
+(``knoxel.sim._quiet``).
 """
 
-from knoxel.sim._quiet import import_pybullet_quietly
+from typing import TYPE_CHECKING
 
-import_pybullet_quietly()
+from knoxel._lazy import lazy_exports
 
-from knoxel.sim.body import Act, Body  # noqa: E402
-from knoxel.sim.camera import observe  # noqa: E402
-from knoxel.sim.demonstrate import SimRecord, build_demo_world, run_step, simulate_demonstration, simulate_demonstrations
-from knoxel.sim.params import SimParams, derive_seed
-from knoxel.sim.reproduction import build_reproduction, perceive_scene, true_scene
-from knoxel.sim.robot import Robot, SkillResult
-from knoxel.sim.world import Pose, SimObject, World
+if TYPE_CHECKING:
+    from knoxel.sim.body import Act, Body
+    from knoxel.sim.camera import observe
+    from knoxel.sim.demonstrate import SimRecord, build_demo_world, run_step, simulate_demonstration, simulate_demonstrations
+    from knoxel.sim.params import SimParams, derive_seed
+    from knoxel.sim.reproduction import build_reproduction, perceive_scene, true_scene
+    from knoxel.sim.robot import Robot, SkillResult
+    from knoxel.sim.world import Pose, SimObject, World
 
-__all__ = [
-    "World", "SimObject", "Pose", "Robot", "SkillResult", "Body", "Act", "SimParams", "derive_seed", "SimRecord",
-    "simulate_demonstrations", "simulate_demonstration", "build_demo_world", "run_step", "observe",
-    "build_reproduction", "perceive_scene", "true_scene",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, __file__)

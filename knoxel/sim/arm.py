@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-import pybullet as p
+from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner would precede the CLI's one-line errors
 
 from knoxel.sim.base import MIN_JERK_PEAK, BasePose, _min_jerk, _wrap
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
-import pybullet as p
+from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner would precede the CLI's one-line errors
 
 from knoxel.sim.arm import FINGER_OPEN, HOME, IK_JOINTS, TUCK, Arm, _Held, _Settle
 from knoxel.sim.base import BaseMotion, BasePose, _wrap

@@ -13,7 +13,7 @@ from typing import Iterable
 
 import numpy as np
 import pandas as pd
-import pybullet as p
+from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner would precede the CLI's one-line errors
 import pybullet_data
 
 from knoxel.scenario import Desk, SceneObject

@@ -176,7 +176,17 @@ TABLE = {
                             "outcome"},
     "knoxel/sim/robot.py": {"simulate", "scene", "execute"},
     "knoxel/outcome.py": {"outcome"},
-    "knoxel/sim/_quiet.py": set(ORDER),  # every stage imports knoxel.sim.params (config), whose package calls it
+    # the simulator's modules take pybullet from it; knoxel/sim/__init__.py no longer calls it (lazy package)
+    "knoxel/sim/_quiet.py": {"simulate", "scene", "execute"},
+    # every stage loads the config, whose parameter modules sit in lazy packages: their __init__ runs it
+    "knoxel/_lazy.py": set(ORDER),
+    "knoxel/keyframe_params.py": set(ORDER),  # the config's keyframes section
+    # imported only inside a function (the stage's run, not at the top of any module): still counts
+    "knoxel/keyframes.py": {"keyframes"},
+    "knoxel/planning/planners.py": {"plan", "execute"},
+    # re-exported by a lazy package (PEP 562) and imported from it inside the stages' run functions
+    "knoxel/sim/reproduction.py": {"scene", "execute"},
+    "knoxel/execution/executor.py": {"execute"},
     "knoxel/learn/words.py": {"concepts"},
     "knoxel/cli.py": set(),
     "knoxel/report/html.py": set(),
