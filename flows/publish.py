@@ -1,7 +1,8 @@
 """Prefect artifacts of a run: what a person looking at the Prefect server should see.
 
-``publish_run(trace)`` is called inside flow ``run`` after its stages. It creates, for the
-flow run it is called in,
+``publish_run(trace, run_summary(trace))`` is called inside flow ``run`` after its stages (the
+same facts go into the run record, so a warm rerun republishes them without loading a table).
+It creates, for the flow run it is called in,
 
 - a markdown artifact ``<scenario>-summary``: scenario, stages, the learned concepts in words
   with their formula, the goal (the problem's PDDL goal per concept, from ``goals``), the
@@ -131,12 +132,10 @@ def concept_table(s: RunSummary) -> list[dict[str, Any]]:
             for c in s.concepts]
 
 
-def publish_run(trace) -> dict[str, Any]:
-    """Create the Prefect artifacts of ``trace``'s run; returns {"created": {key: id}, "failed":
-    {key: reason}}. Never raises (a failure is logged as a warning)."""
-    from prefect.artifacts import create_link_artifact, create_markdown_artifact, create_table_artifact
-
-    pub = _Publisher()
+def run_summary(trace) -> RunSummary | None:
+    """The facts of ``trace``'s run (``RunSummary``), taken from the newest earlier run record that
+    read the same versions when there is one: a warm rerun loads no table to publish. None, after
+    one warning, when they cannot be gathered. Never raises."""
     try:
         spec = trace.spec
         store = spec.store
@@ -144,7 +143,27 @@ def publish_run(trace) -> dict[str, Any]:
             name = spec.scenario.name
         except Exception:  # noqa: BLE001 - a scenario that no longer loads still gets its artifacts
             name = None
-        s = RunSummary.from_refs(store, trace.refs, trace.results, scenario=name, scenario_path=spec.scenario_path)
+        earlier = (r.get("summary") for r in reversed(store.runs()))
+        return RunSummary.from_refs(store, trace.refs, trace.results, scenario=name, scenario_path=spec.scenario_path,
+                                    earlier=earlier)
+    except Exception as e:  # noqa: BLE001 - publishing must never fail the run
+        log.warning("knoxel: could not publish the run's Prefect artifacts: %s: %s", type(e).__name__, e)
+        return None
+
+
+def publish_run(trace, summary: RunSummary | None = None) -> dict[str, Any]:
+    """Create the Prefect artifacts of ``trace``'s run (of ``summary``, its facts, when given);
+    returns {"created": {key: id}, "failed": {key: reason}}. Never raises (a failure is logged
+    as a warning)."""
+    from prefect.artifacts import create_link_artifact, create_markdown_artifact, create_table_artifact
+
+    pub = _Publisher()
+    s = summary if summary is not None else run_summary(trace)
+    if s is None:
+        pub.failed["*"] = "the run's facts could not be gathered"
+        return {"created": pub.created, "failed": pub.failed}
+    try:
+        store = s.store
         base = slug(s.scenario)
         pub(f"{base}-summary", create_markdown_artifact, markdown=summary_markdown(s),
             description=f"knoxel run of {s.scenario}: concepts, goal, plan, outcome")

@@ -6,14 +6,18 @@ from prefect import flow
 
 from knoxel.flows._trace import Trace
 from knoxel.flows.learn import learn_steps
-from knoxel.flows.publish import publish_run
+from knoxel.flows.publish import publish_run, run_summary
 from knoxel.flows.reproduce import reproduce_steps
 from knoxel.store import ArtifactRef
 from knoxel.tasks import STAGES, RunSpec
 
 
-def _finish(trace: Trace) -> Trace:
-    trace.spec.store.record_run(trace.record())
+def _finish(trace: Trace, summary=None) -> Trace:
+    record = trace.record()
+    facts = summary.facts() if summary is not None else None
+    if facts is not None:  # the next run with the same versions publishes these without loading a table
+        record["summary"] = facts
+    trace.spec.store.record_run(record)
     return trace
 
 
@@ -25,8 +29,10 @@ def run(spec: RunSpec, until: str | None = None) -> Trace:
         try:
             reproduce_steps(learn_steps(trace))
         finally:
-            _finish(trace)
-            publish_run(trace)  # never raises: a refused Prefect artifact is a warning
+            summary = run_summary(trace)  # never raises: None after a warning
+            _finish(trace, summary)
+            if summary is not None:
+                publish_run(trace, summary)  # never raises: a refused Prefect artifact is a warning
     return trace
 
 

@@ -6,6 +6,13 @@ A run is a mapping artifact name -> version (a run record's ``artifacts``, or a 
 reason (the stage that writes it was skipped, failed, or never ran); an artifact that cannot
 be read (damaged, wrong schema) is missing with that error. Nothing here raises for a run
 that stopped early.
+
+A run's *facts* (its concepts, plan and outcome) depend only on the versions of
+``FACT_ARTIFACTS``, which never change once written, and on this module's code: a run record
+keeps them under ``summary`` (``facts()``), and a later run that reads the same versions (a
+warm rerun, every stage Cached) takes them from there instead of loading the tables again
+(``from_refs(..., earlier=...)``). The execution log is loaded only when asked for (the HTML
+report shows it; the Prefect artifacts do not).
 """
 
 from __future__ import annotations
@@ -15,7 +22,7 @@ import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 from knoxel.errors import InputError, KnoxelError
 from knoxel.store import ArtifactRef, Store
@@ -24,6 +31,7 @@ from knoxel.store import ArtifactRef, Store
 STAGE_ORDER = ["simulate", "camera", "keyframes", "knoxels", "projections", "clusters", "concepts",
                "scene", "domain", "problem", "plan", "execute", "outcome"]
 FIGURES = ["speed_plot", "concept_plot", "scene_before", "scene_after"]
+FACT_ARTIFACTS = ("concepts", "goals", "plan", "outcome")  # what ``_gather`` reads
 
 
 def slug(text: str) -> str:
@@ -72,23 +80,30 @@ class RunSummary:
     stages: list[Stage]
     concepts: list[dict[str, Any]] = field(default_factory=list)
     plan: list[dict[str, Any]] = field(default_factory=list)
-    execution: list[dict[str, Any]] = field(default_factory=list)
     outcome: dict[str, Any] | None = None
     problems: dict[str, str] = field(default_factory=dict)  # artifact -> why it could not be read
     store: Store | None = field(default=None, repr=False)
+    _execution: list[dict[str, Any]] | None = field(default=None, repr=False)
 
     # -- building ---------------------------------------------------------------------
     @classmethod
     def from_refs(cls, store: Store, refs: Mapping[str, ArtifactRef | str], stages: list[Any] | None = None,
-                  scenario: str | None = None, scenario_path: str = "") -> "RunSummary":
+                  scenario: str | None = None, scenario_path: str = "",
+                  earlier: Iterable[Mapping[str, Any] | None] = ()) -> "RunSummary":
         """Gather a run: ``refs`` maps artifact name -> ArtifactRef or version string; ``stages``
-        are StageResults or their dicts (a run record's ``stages``)."""
+        are StageResults or their dicts (a run record's ``stages``). ``earlier``: facts kept by
+        earlier runs (``facts()``); those with this run's ``facts_key`` are taken as they are."""
         refs = {n: (r if isinstance(r, ArtifactRef) else ArtifactRef(name=n, version=str(r)))
                 for n, r in refs.items() if n in store.catalog.entries}
         s = cls(scenario=scenario or (Path(scenario_path).stem if scenario_path else "run"),
                 scenario_path=scenario_path, data_dir=store.root, refs=refs, stages=_stages(stages or []),
                 store=store)
-        s._gather()
+        key = s.facts_key()
+        kept = next((f for f in earlier if f and f.get("key") == key), None)
+        if kept is None:
+            s._gather()
+        else:
+            s.concepts, s.plan, s.outcome = list(kept["concepts"]), list(kept["plan"]), kept["outcome"]
         return s
 
     @classmethod
@@ -101,6 +116,37 @@ class RunSummary:
         path = str(run.get("scenario") or "")
         return cls.from_refs(store, run.get("artifacts") or {}, run.get("stages") or [],
                              scenario=_scenario_name(store, run.get("artifacts") or {}, path), scenario_path=path)
+
+    # -- facts kept in the run record ------------------------------------------------
+    def facts_key(self) -> str:
+        """What the facts are a function of: the versions of ``FACT_ARTIFACTS`` this run has and
+        the code version of this module (``tasks._code``), so a changed extraction is not reused."""
+        from knoxel.tasks._code import code_version
+
+        versions = {n: self.refs[n].version for n in FACT_ARTIFACTS if n in self.refs}
+        blob = json.dumps({"versions": versions, "code": code_version(__name__)}, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+    def facts(self) -> dict[str, Any] | None:
+        """The facts for a run record (JSON); None when an artifact could not be read, so that
+        a run never inherits a reading problem."""
+        if self.problems:
+            return None
+        return {"key": self.facts_key(), "concepts": self.concepts, "plan": self.plan, "outcome": self.outcome}
+
+    @property
+    def execution(self) -> list[dict[str, Any]]:
+        """The execution log's steps (loaded on first use)."""
+        if self._execution is None:
+            self._execution = []
+            log = self.load("execution_log")
+            if log is not None:
+                for r in log.itertuples(index=False):
+                    self._execution.append(dict(attempt=int(r.attempt), step=int(r.step), action=str(r.action),
+                                                arguments=_args(r.arguments), t_start=float(r.t_start),
+                                                t_end=float(r.t_end), robot_desk=str(r.robot_desk),
+                                                observed=bool(r.observed), note=str(r.note or "")))
+        return self._execution
 
     # -- reading ----------------------------------------------------------------------
     def load(self, name: str) -> Any | None:
@@ -193,13 +239,6 @@ class RunSummary:
             for r in plan.sort_values("step").itertuples(index=False):
                 self.plan.append(dict(step=int(r.step), action=str(r.action), arguments=_args(r.arguments),
                                       cost=float(r.cost), planner=str(r.planner)))
-        log = self.load("execution_log")
-        if log is not None:
-            for r in log.itertuples(index=False):
-                self.execution.append(dict(attempt=int(r.attempt), step=int(r.step), action=str(r.action),
-                                           arguments=_args(r.arguments), t_start=float(r.t_start),
-                                           t_end=float(r.t_end), robot_desk=str(r.robot_desk),
-                                           observed=bool(r.observed), note=str(r.note or "")))
         outcome = self.load("outcome")
         self.outcome = outcome if isinstance(outcome, dict) else None
 
