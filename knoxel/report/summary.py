@@ -103,7 +103,8 @@ class RunSummary:
         if kept is None:
             s._gather()
         else:
-            s.concepts, s.plan, s.outcome = list(kept["concepts"]), list(kept["plan"]), kept["outcome"]
+            facts = json.loads(kept["facts"])
+            s.concepts, s.plan, s.outcome = facts["concepts"], facts["plan"], facts["outcome"]
         return s
 
     @classmethod
@@ -132,7 +133,10 @@ class RunSummary:
         a run never inherits a reading problem."""
         if self.problems:
             return None
-        return {"key": self.facts_key(), "concepts": self.concepts, "plan": self.plan, "outcome": self.outcome}
+        # one JSON string: the run record is written with sorted keys, and the order of the
+        # outcome's and of a concept's properties is the order they are shown in
+        facts = json.dumps({"concepts": self.concepts, "plan": self.plan, "outcome": self.outcome})
+        return {"key": self.facts_key(), "facts": facts}
 
     @property
     def execution(self) -> list[dict[str, Any]]:
