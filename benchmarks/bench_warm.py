@@ -7,7 +7,7 @@ since the point is knoxel's own server): the bare baseline ``python -c "import p
 first ``knoxel run`` (it starts the server), then warm reruns with nothing changed (every
 stage Cached) and one stage alone with a changed parameter. Each figure is the median of
 ``--repeat`` runs, all measured in this one run of the benchmark. Targets (issue 13): warm run
-<= 3x the bare import; one stage <= that plus the stage's own time.
+<= 3x the bare import; one stage <= that plus the stage's own time (``target_rows``).
 """
 
 from __future__ import annotations
@@ -79,6 +79,20 @@ def rows(m: dict, scenario: str = "experiment1") -> list[list[str]]:
     ]
 
 
+def target_rows(m: dict) -> list[list[str]]:
+    """Issue 13's figures of this benchmark: [figure, measured, target, met]."""
+    limit = TARGET_RATIO * m["bare"]
+    stage_limit = limit + m["stage_own"]
+    return [
+        ["warm `knoxel run experiment1`, every stage Cached (wall)",
+         f"{m['warm']:.2f} s = {m['ratio']:.1f}x bare `import prefect` ({m['bare']:.2f} s, same run)",
+         f"<= {TARGET_RATIO:g}x bare = {limit:.2f} s", "yes" if m["warm"] <= limit else "no"],
+        ["`knoxel stage concepts` alone, a parameter changed (wall)",
+         f"{m['stage_wall']:.2f} s (stage's own {m['stage_own']:.2f} s) = {m['stage_ratio']:.1f}x bare + stage",
+         f"<= {TARGET_RATIO:g}x bare + stage = {stage_limit:.2f} s", "yes" if m["stage_wall"] <= stage_limit else "no"],
+    ]
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="experiment1")
@@ -87,7 +101,10 @@ def main(argv=None) -> None:
     sys.path.insert(0, str(ROOT))
     from benchmarks._table import print_table
 
-    print_table(["benchmark", "case", "figure", "unit / target"], rows(measure(args.scenario, args.repeat), args.scenario))
+    m = measure(args.scenario, args.repeat)
+    print_table(["benchmark", "case", "figure", "unit / target"], rows(m, args.scenario))
+    print("\nissue 13 targets:\n")
+    print_table(["figure", "measured", "target", "met"], target_rows(m))
 
 
 if __name__ == "__main__":

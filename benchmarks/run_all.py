@@ -180,8 +180,8 @@ def scaling_rows(timeout: float) -> list[list[str]]:
     return out
 
 
-def warm_rows() -> list[list[str]]:
-    return [[b, c, v, "-", u] for b, c, v, u in bench_warm.rows(bench_warm.measure())]
+def warm_rows(m: dict) -> list[list[str]]:
+    return [[b, c, v, "-", u] for b, c, v, u in bench_warm.rows(m)]
 
 
 def main(argv=None) -> None:
@@ -198,6 +198,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[list[str]] = []
+    targets: list[list[str]] = []  # issue 13's figures beside their targets: [figure, measured, target, met]
     if not args.skip_runs:
         root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
         rows += pipeline_rows(root)
@@ -210,10 +211,14 @@ def main(argv=None) -> None:
     print("  planning chain, 10-80 objects ...", file=sys.stderr, flush=True)
     rows += scaling_rows(min(args.planner_timeout, 10.0))
     print("  warm run on the shared server ...", file=sys.stderr, flush=True)
-    rows += warm_rows()
+    warm = bench_warm.measure()
+    rows += warm_rows(warm)
+    targets += bench_warm.target_rows(warm)
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)
+    print("\nissue 13 targets:\n")
+    print_table(["figure", "measured", "target", "met"], targets)
     if args.manipulation_seeds > 0:
         print("  manipulation ...", file=sys.stderr, flush=True)
         results = bench_manipulation.run(args.manipulation_seeds, jobs=args.manipulation_jobs)
