@@ -6,11 +6,12 @@ inside functions, which is where stages import the core), together with the ``__
 of every package on the way (importing ``knoxel.sim.camera`` executes ``knoxel/sim/__init__.py``).
 A package passed through on the way to one of its modules counts with its own source and
 with the modules its own top-level code calls into (``knoxel/sim/__init__.py`` calls
-``knoxel.sim._quiet``), but its mere re-exports are not followed: those modules are only
-executed to define names the stage never uses (``knoxel.config`` imports
-``knoxel.execution.params``; the executor, which ``knoxel/execution/__init__.py`` re-exports,
-is not code the simulator runs). A package
-imported by name (``from knoxel.sim import build_reproduction``) is followed like a module.
+``knoxel._lazy.lazy_exports``), but its mere re-exports are not followed: those modules are
+never executed for the stage (``knoxel.config`` imports ``knoxel.execution.params``; the
+executor, which ``knoxel/execution/__init__.py`` re-exports, is not code the simulator runs).
+A package imported by name (``from knoxel.sim import build_reproduction``) is followed like a
+module: to every module its re-exports name (a lazy package writes them as import statements
+under ``if TYPE_CHECKING:``, which are read here like any other).
 Imports are read statically (``ast``), so an edit to any module a stage can reach changes the
 stage's cache key, and an edit anywhere else does not.
 """
@@ -50,7 +51,7 @@ def _imported_names(path: Path, mtime_ns: int, size: int, package: str) -> tuple
     """Every module name an import statement in ``path`` may name (keyed on the file's stat)."""
     tree = ast.parse(path.read_bytes(), filename=str(path))
     names: list[str] = []
-    for node in ast.walk(tree):
+    for node in _statements(tree):
         if isinstance(node, ast.Import):
             names.extend(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -59,6 +60,19 @@ def _imported_names(path: Path, mtime_ns: int, size: int, package: str) -> tuple
             # `from pkg import sub` may import the submodule pkg.sub
             names.extend(f"{base}.{alias.name}" for alias in node.names if alias.name != "*")
     return tuple(names)
+
+
+def _statements(tree: ast.Module):
+    """Every statement of the module at any depth (in functions, classes, branches, handlers).
+    An import is a statement, so expressions, the bulk of a tree, need not be visited."""
+    todo: list[ast.AST] = list(tree.body)
+    while todo:
+        node = todo.pop()
+        yield node
+        for name in ("body", "orelse", "finalbody", "handlers", "cases"):
+            block = getattr(node, name, None)
+            if isinstance(block, list):
+                todo.extend(block)
 
 
 def _base(node: ast.ImportFrom, package: str) -> str:
@@ -90,7 +104,7 @@ def _executed_names(tree: ast.Module) -> set[str]:
 def _imports_run_at_import(path: Path, mtime_ns: int, size: int, package: str) -> tuple[str, ...]:
     """The modules whose names ``path``'s top-level code uses: what a package passed through
     on the way to one of its modules really executes (``knoxel/sim/__init__.py`` calls
-    ``import_pybullet_quietly`` from ``knoxel.sim._quiet``)."""
+    ``lazy_exports`` from ``knoxel._lazy``)."""
     tree = ast.parse(path.read_bytes(), filename=str(path))
     used = _executed_names(tree)
     names: list[str] = []
@@ -115,13 +129,15 @@ def module_closure(module: str, root: Path | None = None) -> dict[str, Path]:
     root = Path(root) if root is not None else project_root()
     found: dict[str, Path] = {}
     followed: set[str] = set()
+    not_project: set[str] = set()  # names already looked up and found to be no project module
     todo = [(module, True)]  # (name, follow its imports): only a package passed through is not followed
     while todo:
         name, follow = todo.pop()
-        if name in followed or (name in found and not follow):
+        if name in followed or name in not_project or (name in found and not follow):
             continue
-        path = module_file(name, root)
+        path = found.get(name) or module_file(name, root)
         if path is None:
+            not_project.add(name)
             continue
         found[name] = path
         todo.extend((parent, False) for parent in _parents(name))
