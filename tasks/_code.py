@@ -20,12 +20,15 @@ from __future__ import annotations
 
 import ast
 import hashlib
+import json
+import os
 from functools import lru_cache
 from pathlib import Path
 
 # The top-level packages of this project; imports of anything else (the standard library,
 # numpy, prefect, ...) are versioned by the environment, not by the code version.
 PROJECT_PACKAGES = ("knoxel", "tasks", "flows", "schemas")
+CACHE = "code-versions.json"  # code versions remembered across commands, in knoxel's state folder
 
 
 def project_root() -> Path:
@@ -151,13 +154,71 @@ def module_closure(module: str, root: Path | None = None) -> dict[str, Path]:
     return found
 
 
-def code_version(module: str, root: Path | None = None) -> str:
-    """A hash of the source of every project module ``module`` can execute."""
-    root = Path(root) if root is not None else project_root()
+def _hash(closure: dict[str, Path]) -> str:
     h = hashlib.sha256()
-    for name, path in sorted(module_closure(module, root).items()):
+    for name, path in sorted(closure.items()):
         h.update(name.encode())
         h.update(b"\0")
         h.update(path.read_bytes())
         h.update(b"\0")
     return h.hexdigest()[:16]
+
+
+def _stats(closure: dict[str, Path]) -> dict[str, list[int]] | None:
+    try:
+        return {str(p): [p.stat().st_mtime_ns, p.stat().st_size] for p in closure.values()}
+    except OSError:
+        return None
+
+
+def _unchanged(files: dict[str, list[int]]) -> bool:
+    try:
+        return all([(st := os.stat(f)).st_mtime_ns, st.st_size] == list(v) for f, v in files.items())
+    except OSError:
+        return False
+
+
+def _cache_file() -> Path:
+    from knoxel.prefect_env import prefect_home
+
+    return prefect_home() / CACHE
+
+
+def _read_cache() -> dict:
+    try:
+        return json.loads(_cache_file().read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _remember(key: str, entry: dict) -> None:
+    path = _cache_file()
+    cache = _read_cache()
+    cache[key] = entry
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(json.dumps(cache))
+        os.replace(tmp, path)  # concurrent commands: the last complete write wins, none is torn
+    except OSError:
+        tmp.unlink(missing_ok=True)  # a read-only home only costs the walk next time
+
+
+def code_version(module: str, root: Path | None = None) -> str:
+    """A hash of the source of every project module ``module`` can execute.
+
+    Remembered across commands (``CACHE`` in knoxel's state folder) with the size and
+    modification time of every file it covers, as Python keeps its bytecode: any edit to one of
+    them changes its stat and the version is computed again, so a warm command skips reading
+    and parsing the stage's modules, not the check."""
+    root = Path(root) if root is not None else project_root()
+    key = f"{root.resolve()}|{module}"
+    entry = _read_cache().get(key)
+    if entry and _unchanged(entry["files"]):
+        return entry["version"]
+    closure = module_closure(module, root)
+    before = _stats(closure)
+    version = _hash(closure)
+    # kept only if nothing it covers changed while it was computed (the walk reads the files too)
+    if before is not None and module_closure(module, root) == closure and _stats(closure) == before:
+        _remember(key, {"version": version, "files": before})
+    return version

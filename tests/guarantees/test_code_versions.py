@@ -232,3 +232,27 @@ def test_a_real_run_reruns_the_stage_whose_code_changed(project_copy, tmp_path, 
     finally:
         module.write_bytes(old)
     assert [second[s] for s in ("simulate", "camera", "keyframes")] == ["Cached", "Cached", "Completed"]
+
+
+def test_a_remembered_code_version_follows_every_edit(project_copy):
+    """Code versions are remembered across commands with each file's size and modification time;
+    an edit that keeps the size (one character swapped) still changes the version."""
+    from knoxel.tasks import _code
+
+    stage = STAGES["outcome"]
+    before = stage.code_version(project_copy)
+    key = f"{project_copy.resolve()}|{stage.run.__module__}"
+    assert _code._read_cache()[key]["version"] == before  # remembered for the next command
+    assert stage.code_version(project_copy) == before
+    path = project_copy / "knoxel" / "outcome.py"
+    old = path.read_bytes()
+    i = old.index(b'"""') + 3  # the first character of the module's docstring
+    path.write_bytes(old[:i] + (b"x" if old[i:i + 1] != b"x" else b"y") + old[i + 1:])
+    try:
+        assert path.stat().st_size == len(old)
+        edited = stage.code_version(project_copy)
+        assert edited != before
+        assert edited == _code._hash(_code.module_closure(stage.run.__module__, project_copy))
+    finally:
+        path.write_bytes(old)
+    assert stage.code_version(project_copy) == before
