@@ -25,6 +25,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BIN = ROOT / ".venv" / "bin"
 TARGET_RATIO = 3.0
+# learn.place_decimals (default 3, 0..6): a value not used before in the data dir each time, so
+# the stage really runs; hence at most six repeats
+STAGE_VALUES = (4, 5, 6, 2, 1, 0)
 
 
 def _timed(cmd: list[str], env: dict) -> float:
@@ -52,9 +55,9 @@ def measure(scenario: str = "experiment1", repeat: int = 3) -> dict:
         first = _timed([*knoxel, "run", sc, "--data", data], env)
         warm = statistics.median(_timed([*knoxel, "run", sc, "--data", data], env) for _ in range(repeat))
         stage_walls, stage_own = [], []
-        for i in range(repeat):  # a new value each time, so the stage really runs
+        for value in STAGE_VALUES[:repeat]:
             stage_walls.append(_timed([*knoxel, "stage", "concepts", sc, "--data", data,
-                                       "--set", f"learn.place_decimals={4 + i}"], env))
+                                       "--set", f"learn.place_decimals={value}"], env))
             stage_own.append(_stage_seconds(Path(data), "concepts"))
         bare_again = statistics.median(_timed([str(BIN / "python"), "-c", "import prefect"], env) for _ in range(repeat))
     finally:
@@ -98,6 +101,8 @@ def main(argv=None) -> None:
     ap.add_argument("--scenario", default="experiment1")
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
+    if not 1 <= args.repeat <= len(STAGE_VALUES):
+        ap.error(f"--repeat: 1 to {len(STAGE_VALUES)} (one unused parameter value per stage run)")
     sys.path.insert(0, str(ROOT))
     from benchmarks._table import print_table
 
