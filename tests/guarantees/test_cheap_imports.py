@@ -132,3 +132,24 @@ except SystemExit as e:
             assert "## Plan" in b[key] and "1. `" in b[key] and "goal satisfied" in b[key]
         else:
             assert a[key] == b[key], key
+
+
+def test_kept_facts_are_used_only_for_the_same_versions(tmp_path):
+    """A run takes an earlier record's facts only when they were made from the same versions (and
+    the same summary code); anything else is loaded, here from an empty data dir: missing."""
+    from knoxel.report.summary import RunSummary
+    from knoxel.store import Store
+
+    store = Store(tmp_path / "data")
+    refs = {"concepts": "2026-01-01T00.00.00.000Z", "plan": "2026-01-01T00.00.00.000Z"}
+    fresh = RunSummary.from_refs(store, refs)
+    assert not fresh.concepts and set(fresh.problems) == {"concepts", "plan"}
+    assert fresh.facts() is None  # a reading problem is never handed on
+    kept = {"key": fresh.facts_key(), "facts": json.dumps({
+        "concepts": [{"concept_id": 0, "words": "Put every red object on a blue object.", "relation": "on"}],
+        "plan": [], "outcome": {"goal_satisfied": True, "replans": 0}})}
+    same = RunSummary.from_refs(store, refs, earlier=[None, kept])
+    assert [c["words"] for c in same.concepts] == ["Put every red object on a blue object."]
+    assert list(same.outcome) == ["goal_satisfied", "replans"] and not same.problems  # nothing loaded
+    other = RunSummary.from_refs(store, {**refs, "plan": "2026-01-02T00.00.00.000Z"}, earlier=[kept])
+    assert not other.concepts and "plan" in other.problems  # another plan version: loaded, not kept
