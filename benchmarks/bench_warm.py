@@ -7,7 +7,7 @@ since the point is knoxel's own server): the bare baseline ``python -c "import p
 first ``knoxel run`` (it starts the server), then warm reruns with nothing changed (every
 stage Cached) and one stage alone with a changed parameter. Each figure is the median of
 ``--repeat`` runs, all measured in this one run of the benchmark. Targets (issue 13): warm run
-<= 3x the bare import; one stage <= that plus the stage's own time.
+<= 3x the bare import; one stage <= that plus the stage's own time (``target_rows``).
 """
 
 from __future__ import annotations
@@ -25,6 +25,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BIN = ROOT / ".venv" / "bin"
 TARGET_RATIO = 3.0
+# learn.place_decimals (default 3, 0..6): a value not used before in the data dir each time, so
+# the stage really runs; hence at most six repeats
+STAGE_VALUES = (4, 5, 6, 2, 1, 0)
 
 
 def _timed(cmd: list[str], env: dict) -> float:
@@ -52,9 +55,9 @@ def measure(scenario: str = "experiment1", repeat: int = 3) -> dict:
         first = _timed([*knoxel, "run", sc, "--data", data], env)
         warm = statistics.median(_timed([*knoxel, "run", sc, "--data", data], env) for _ in range(repeat))
         stage_walls, stage_own = [], []
-        for i in range(repeat):  # a new value each time, so the stage really runs
+        for value in STAGE_VALUES[:repeat]:
             stage_walls.append(_timed([*knoxel, "stage", "concepts", sc, "--data", data,
-                                       "--set", f"learn.place_decimals={4 + i}"], env))
+                                       "--set", f"learn.place_decimals={value}"], env))
             stage_own.append(_stage_seconds(Path(data), "concepts"))
         bare_again = statistics.median(_timed([str(BIN / "python"), "-c", "import prefect"], env) for _ in range(repeat))
     finally:
@@ -79,15 +82,34 @@ def rows(m: dict, scenario: str = "experiment1") -> list[list[str]]:
     ]
 
 
+def target_rows(m: dict) -> list[list[str]]:
+    """Issue 13's figures of this benchmark: [figure, measured, target, met]."""
+    limit = TARGET_RATIO * m["bare"]
+    stage_limit = limit + m["stage_own"]
+    return [
+        ["warm `knoxel run experiment1`, every stage Cached (wall)",
+         f"{m['warm']:.2f} s = {m['ratio']:.1f}x bare `import prefect` ({m['bare']:.2f} s, same run)",
+         f"<= {TARGET_RATIO:g}x bare = {limit:.2f} s", "yes" if m["warm"] <= limit else "no"],
+        ["`knoxel stage concepts` alone, a parameter changed (wall)",
+         f"{m['stage_wall']:.2f} s (stage's own {m['stage_own']:.2f} s) = {m['stage_ratio']:.1f}x bare + stage",
+         f"<= {TARGET_RATIO:g}x bare + stage = {stage_limit:.2f} s", "yes" if m["stage_wall"] <= stage_limit else "no"],
+    ]
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="experiment1")
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
+    if not 1 <= args.repeat <= len(STAGE_VALUES):
+        ap.error(f"--repeat: 1 to {len(STAGE_VALUES)} (one unused parameter value per stage run)")
     sys.path.insert(0, str(ROOT))
     from benchmarks._table import print_table
 
-    print_table(["benchmark", "case", "figure", "unit / target"], rows(measure(args.scenario, args.repeat), args.scenario))
+    m = measure(args.scenario, args.repeat)
+    print_table(["benchmark", "case", "figure", "unit / target"], rows(m, args.scenario))
+    print("\nissue 13 targets:\n")
+    print_table(["figure", "measured", "target", "met"], target_rows(m))
 
 
 if __name__ == "__main__":

@@ -182,8 +182,8 @@ def scaling_rows(scaling: list[dict]) -> list[list[str]]:
     return out
 
 
-def warm_rows() -> list[list[str]]:
-    return [[b, c, v, "-", u] for b, c, v, u in bench_warm.rows(bench_warm.measure())]
+def warm_rows(m: dict) -> list[list[str]]:
+    return [[b, c, v, "-", u] for b, c, v, u in bench_warm.rows(m)]
 
 
 def main(argv=None) -> None:
@@ -200,7 +200,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[list[str]] = []
-    targets: list[list[str]] = []  # issue 13's figures: [figure, measured, target, "yes"/"no"]
+    targets: list[list[str]] = []  # issue 13's figures beside their targets: [figure, measured, target, met]
     if not args.skip_runs:
         root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
         rows += pipeline_rows(root)
@@ -215,7 +215,9 @@ def main(argv=None) -> None:
     rows += scaling_rows(scaling)
     targets += bench_planners.target_rows(scaling)
     print("  warm run on the shared server ...", file=sys.stderr, flush=True)
-    rows += warm_rows()
+    warm = bench_warm.measure()
+    rows += warm_rows(warm)
+    targets += bench_warm.target_rows(warm)
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)

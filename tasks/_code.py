@@ -6,11 +6,12 @@ inside functions, which is where stages import the core), together with the ``__
 of every package on the way (importing ``knoxel.sim.camera`` executes ``knoxel/sim/__init__.py``).
 A package passed through on the way to one of its modules counts with its own source and
 with the modules its own top-level code calls into (``knoxel/sim/__init__.py`` calls
-``knoxel.sim._quiet``), but its mere re-exports are not followed: those modules are only
-executed to define names the stage never uses (``knoxel.config`` imports
-``knoxel.execution.params``; the executor, which ``knoxel/execution/__init__.py`` re-exports,
-is not code the simulator runs). A package
-imported by name (``from knoxel.sim import build_reproduction``) is followed like a module.
+``knoxel._lazy.lazy_exports``), but its mere re-exports are not followed: those modules are
+never executed for the stage (``knoxel.config`` imports ``knoxel.execution.params``; the
+executor, which ``knoxel/execution/__init__.py`` re-exports, is not code the simulator runs).
+A package imported by name (``from knoxel.sim import build_reproduction``) is followed like a
+module: to every module its re-exports name (a lazy package writes them as import statements
+under ``if TYPE_CHECKING:``, which are read here like any other).
 Imports are read statically (``ast``), so an edit to any module a stage can reach changes the
 stage's cache key, and an edit anywhere else does not.
 """
@@ -19,12 +20,15 @@ from __future__ import annotations
 
 import ast
 import hashlib
+import json
+import os
 from functools import lru_cache
 from pathlib import Path
 
 # The top-level packages of this project; imports of anything else (the standard library,
 # numpy, prefect, ...) are versioned by the environment, not by the code version.
 PROJECT_PACKAGES = ("knoxel", "tasks", "flows", "schemas")
+CACHE = "code-versions.json"  # code versions remembered across commands, in knoxel's state folder
 
 
 def project_root() -> Path:
@@ -50,7 +54,7 @@ def _imported_names(path: Path, mtime_ns: int, size: int, package: str) -> tuple
     """Every module name an import statement in ``path`` may name (keyed on the file's stat)."""
     tree = ast.parse(path.read_bytes(), filename=str(path))
     names: list[str] = []
-    for node in ast.walk(tree):
+    for node in _statements(tree):
         if isinstance(node, ast.Import):
             names.extend(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -59,6 +63,19 @@ def _imported_names(path: Path, mtime_ns: int, size: int, package: str) -> tuple
             # `from pkg import sub` may import the submodule pkg.sub
             names.extend(f"{base}.{alias.name}" for alias in node.names if alias.name != "*")
     return tuple(names)
+
+
+def _statements(tree: ast.Module):
+    """Every statement of the module at any depth (in functions, classes, branches, handlers).
+    An import is a statement, so expressions, the bulk of a tree, need not be visited."""
+    todo: list[ast.AST] = list(tree.body)
+    while todo:
+        node = todo.pop()
+        yield node
+        for name in ("body", "orelse", "finalbody", "handlers", "cases"):
+            block = getattr(node, name, None)
+            if isinstance(block, list):
+                todo.extend(block)
 
 
 def _base(node: ast.ImportFrom, package: str) -> str:
@@ -90,7 +107,7 @@ def _executed_names(tree: ast.Module) -> set[str]:
 def _imports_run_at_import(path: Path, mtime_ns: int, size: int, package: str) -> tuple[str, ...]:
     """The modules whose names ``path``'s top-level code uses: what a package passed through
     on the way to one of its modules really executes (``knoxel/sim/__init__.py`` calls
-    ``import_pybullet_quietly`` from ``knoxel.sim._quiet``)."""
+    ``lazy_exports`` from ``knoxel._lazy``)."""
     tree = ast.parse(path.read_bytes(), filename=str(path))
     used = _executed_names(tree)
     names: list[str] = []
@@ -115,13 +132,15 @@ def module_closure(module: str, root: Path | None = None) -> dict[str, Path]:
     root = Path(root) if root is not None else project_root()
     found: dict[str, Path] = {}
     followed: set[str] = set()
+    not_project: set[str] = set()  # names already looked up and found to be no project module
     todo = [(module, True)]  # (name, follow its imports): only a package passed through is not followed
     while todo:
         name, follow = todo.pop()
-        if name in followed or (name in found and not follow):
+        if name in followed or name in not_project or (name in found and not follow):
             continue
-        path = module_file(name, root)
+        path = found.get(name) or module_file(name, root)
         if path is None:
+            not_project.add(name)
             continue
         found[name] = path
         todo.extend((parent, False) for parent in _parents(name))
@@ -135,13 +154,71 @@ def module_closure(module: str, root: Path | None = None) -> dict[str, Path]:
     return found
 
 
-def code_version(module: str, root: Path | None = None) -> str:
-    """A hash of the source of every project module ``module`` can execute."""
-    root = Path(root) if root is not None else project_root()
+def _hash(closure: dict[str, Path]) -> str:
     h = hashlib.sha256()
-    for name, path in sorted(module_closure(module, root).items()):
+    for name, path in sorted(closure.items()):
         h.update(name.encode())
         h.update(b"\0")
         h.update(path.read_bytes())
         h.update(b"\0")
     return h.hexdigest()[:16]
+
+
+def _stats(closure: dict[str, Path]) -> dict[str, list[int]] | None:
+    try:
+        return {str(p): [p.stat().st_mtime_ns, p.stat().st_size] for p in closure.values()}
+    except OSError:
+        return None
+
+
+def _unchanged(files: dict[str, list[int]]) -> bool:
+    try:
+        return all([(st := os.stat(f)).st_mtime_ns, st.st_size] == list(v) for f, v in files.items())
+    except OSError:
+        return False
+
+
+def _cache_file() -> Path:
+    from knoxel.prefect_env import prefect_home
+
+    return prefect_home() / CACHE
+
+
+def _read_cache() -> dict:
+    try:
+        return json.loads(_cache_file().read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _remember(key: str, entry: dict) -> None:
+    path = _cache_file()
+    cache = _read_cache()
+    cache[key] = entry
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(json.dumps(cache))
+        os.replace(tmp, path)  # concurrent commands: the last complete write wins, none is torn
+    except OSError:
+        tmp.unlink(missing_ok=True)  # a read-only home only costs the walk next time
+
+
+def code_version(module: str, root: Path | None = None) -> str:
+    """A hash of the source of every project module ``module`` can execute.
+
+    Remembered across commands (``CACHE`` in knoxel's state folder) with the size and
+    modification time of every file it covers, as Python keeps its bytecode: any edit to one of
+    them changes its stat and the version is computed again, so a warm command skips reading
+    and parsing the stage's modules, not the check."""
+    root = Path(root) if root is not None else project_root()
+    key = f"{root.resolve()}|{module}"
+    entry = _read_cache().get(key)
+    if entry and _unchanged(entry["files"]):
+        return entry["version"]
+    closure = module_closure(module, root)
+    before = _stats(closure)
+    version = _hash(closure)
+    # kept only if nothing it covers changed while it was computed (the walk reads the files too)
+    if before is not None and module_closure(module, root) == closure and _stats(closure) == before:
+        _remember(key, {"version": version, "files": before})
+    return version
