@@ -167,13 +167,15 @@ class _Executor:
         self.advance = lambda steps=1, *, total=None: None  # a progress bar's, while run() runs
 
     # ------------------------------------------------------------------ perception
-    def look(self, park: bool = True) -> pd.DataFrame:
-        """Park (so the robot hides nothing from the desk cameras) and perceive the scene."""
+    def look(self, park: bool = True, colours: bool = True) -> pd.DataFrame:
+        """Park (so the robot hides nothing from the desk cameras) and perceive the scene.
+
+        ``colours=False`` (the check after a step: positions only) keeps the last perceived colours."""
         if park:
             self.body.park()
         self.looks += 1
         seed = derive_seed(self.seed, "execute", "look", self.looks)
-        self.scene = self.body.look(self.sigma, seed, self.params.n_frames, self.fps)
+        self.scene = self.body.look(self.sigma, seed, self.params.n_frames, self.fps, colours=colours)
         return self.scene
 
     def _rows(self, scene: pd.DataFrame) -> dict[str, pd.Series]:
@@ -352,7 +354,7 @@ class _Executor:
                     notes.append(f"skill: {result.note}")
             park = action in PLACES or (action in PICKS and self.body.holding is None)
             before = self.scene
-            scene = self.look(park=park)
+            scene = self.look(park=park, colours=False)
             seen, why = self.effect_seen(action, args, scene, before) if result is not None else (False, "not attempted")
             if seen:
                 if action in PICKS:

@@ -30,6 +30,10 @@ HOME = [0.0, -0.5, 0.0, -2.6, 0.0, 2.1, math.pi / 4]
 TUCK = [0.0, -1.2, 0.0, -2.6, 0.0, 1.6, math.pi / 4]
 REST = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, math.pi / 4, 0.02, 0.02]
 FINGER_OPEN = 0.04  # the Panda's widest finger opening, each finger from the centre (m)
+# Farther than any point of the hand or of a held object lies from any arm joint or the base
+# axis (the Panda reaches 0.86 m, the hand and a load add 0.3 m): a joint or base turn moves
+# such a point by at most this times the angle.
+LEVER = 1.5
 
 
 
@@ -87,7 +91,11 @@ class Arm:
         p.setJointMotorControlArray(self.arm, IK_JOINTS, p.POSITION_CONTROL, targetPositions=targets,
                                     forces=[500.0] * 7 + [100.0, 100.0], physicsClientId=cid)
         self._last_q = targets
-        self.base, self.q, self.finger = base, np.array(q, dtype=float), finger
+        q = np.array(q, dtype=float)
+        # knoxel.sim.rest: a bound on how far the hand (and what it holds) moved
+        self.travel += math.hypot(base.x - self.base.x, base.y - self.base.y) + LEVER * (
+            abs(_wrap(base.yaw - self.base.yaw)) + float(np.abs(q - self.q).sum())) + 2 * abs(finger - self.finger)
+        self.base, self.q, self.finger = base, q, finger
 
     def _step(self, base: BasePose, q, finger: float) -> None:
         moved = (base.x, base.y, base.yaw) != (self.base.x, self.base.y, self.base.yaw) \

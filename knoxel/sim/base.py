@@ -11,7 +11,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -62,14 +62,17 @@ class BaseMotion:
 
     def choose_stand(self, desk_id: str, xys: Sequence) -> BasePose:
         """The working pose at ``desk_id`` that reaches every point of ``xys`` (else the first)
-        with the shortest base path from where the robot is."""
+        with the shortest base path from where the robot is.
+
+        The paths from here to every candidate come from one shortest-path tree (``_path_lengths``),
+        not one search per candidate."""
         for need in (xys, xys[:1]):
             ok = [b for b in self.stand_poses(desk_id, need[0]) if all(self.reaches(xy, b) for xy in need)]
             if ok:
+                length = self._path_lengths(self.base.xy)
+
                 def cost(b: BasePose) -> float:
-                    path = self._plan_path(self.base.xy, b.xy)
-                    length = sum(float(np.linalg.norm(q - p_)) for p_, q in zip(path, path[1:]))
-                    return length + self.params.turn_cost * abs(_wrap(b.yaw - self.base.yaw))
+                    return length(b.xy) + self.params.turn_cost * abs(_wrap(b.yaw - self.base.yaw))
                 return min(ok, key=cost)
         return self.stand_poses(desk_id, xys[0])[0]
 
@@ -81,22 +84,27 @@ class BaseMotion:
         pr = self.params
         return pr.reach_min <= r <= pr.reach_max and ang < math.radians(pr.reach_angle)
 
-    def _plan_path(self, a, b) -> list[np.ndarray]:
-        """A base path from a to b around the desks (shortest over desk-ring corners)."""
+    def _corners(self) -> list[np.ndarray]:
+        """The waypoints of base paths: the corners of every desk's ring, grown by the base's margin."""
         w, pr = self.world, self.params
-        grow = pr.base_size / 2 + pr.path_margin
-        if w.path_clear(a, b, grow):
-            return [np.asarray(a), np.asarray(b)]
-        nodes = [np.asarray(a, float), np.asarray(b, float)]
+        out = []
         for did in w.desks:
             lo, hi = w.desk_rect(did, pr.stand_off + pr.path_margin / 2)
-            nodes += [np.array(c) for c in ((lo[0], lo[1]), (lo[0], hi[1]), (hi[0], lo[1]), (hi[0], hi[1]))]
+            out += [np.array(c) for c in ((lo[0], lo[1]), (lo[0], hi[1]), (hi[0], lo[1]), (hi[0], hi[1]))]
+        return out
+
+    def _tree(self, a, goal=None) -> tuple[list[np.ndarray], dict[int, float], dict[int, int]]:
+        """Dijkstra from ``a`` (node 0) over the corners; with a ``goal`` (node 1), it stops there."""
+        w, pr = self.world, self.params
+        grow = pr.base_size / 2 + pr.path_margin
+        nodes = [np.asarray(a, float), *([] if goal is None else [np.asarray(goal, float)]), *self._corners()]
+        target = None if goal is None else 1
         dist = {0: 0.0}
         prev: dict[int, int] = {}
         heap = [(0.0, 0)]
         while heap:
             dd, i = heapq.heappop(heap)
-            if i == 1:
+            if i == target:
                 break
             if dd > dist.get(i, math.inf):
                 continue
@@ -106,6 +114,35 @@ class BaseMotion:
                     if nd < dist.get(j, math.inf):
                         dist[j], prev[j] = nd, i
                         heapq.heappush(heap, (nd, j))
+        return nodes, dist, prev
+
+    def _path_lengths(self, a) -> Callable[[Sequence[float]], float]:
+        """Length of the shortest base path from ``a`` to any goal, from one tree of paths from ``a``:
+        a goal joins the tree at the node it sees with the least length in all (straight when
+        nothing sees it, as ``_plan_path`` goes)."""
+        w, pr = self.world, self.params
+        grow = pr.base_size / 2 + pr.path_margin
+        nodes, dist, _ = self._tree(a)
+        a = nodes[0]
+
+        def length(b) -> float:
+            b = np.asarray(b, float)
+            if w.path_clear(a, b, grow):
+                return float(np.linalg.norm(b - a))
+            best = math.inf
+            for i, d in dist.items():
+                if i and w.path_clear(nodes[i], b, grow):
+                    best = min(best, d + float(np.linalg.norm(b - nodes[i])))
+            return best if best < math.inf else float(np.linalg.norm(b - a))
+        return length
+
+    def _plan_path(self, a, b) -> list[np.ndarray]:
+        """A base path from a to b around the desks (shortest over desk-ring corners)."""
+        w, pr = self.world, self.params
+        grow = pr.base_size / 2 + pr.path_margin
+        if w.path_clear(a, b, grow):
+            return [np.asarray(a), np.asarray(b)]
+        nodes, _, prev = self._tree(a, goal=b)
         if 1 not in prev:
             return [nodes[0], nodes[1]]
         path, i = [nodes[1]], 1

@@ -48,6 +48,7 @@ class Body:
         self.desks: dict[str, Desk] = dict(world.desks)
         self.desk_top: float = world.desk_top
         self.pallet_wall: float = world.params.pallet_wall
+        self.__colours: dict | None = None
 
     # ------------------------------------------------------------------ the robot's own state
     @property
@@ -67,9 +68,15 @@ class Body:
         return self.__robot.base.xy.copy()
 
     # ------------------------------------------------------------------ senses
-    def look(self, sigma: float, seed: int, n_frames: int, fps: float) -> pd.DataFrame:
-        """The scene as the camera perceives it now (``knoxel.sim.perceive_scene``)."""
-        return perceive_scene(self.__world, sigma, seed, n_frames, fps)
+    def look(self, sigma: float, seed: int, n_frames: int, fps: float, colours: bool = True) -> pd.DataFrame:
+        """The scene as the camera perceives it now (``knoxel.sim.perceive_scene``).
+
+        ``colours=False``: positions only are perceived afresh; the colours are those of the last
+        look that rendered them (rendering the desk views is most of a look's cost, and a look
+        that only checks where things are needs no colour)."""
+        if colours or self.__colours is None:
+            self.__colours = self.__world.perceived_colours()
+        return perceive_scene(self.__world, sigma, seed, n_frames, fps, colours=self.__colours)
 
     def wait(self, seconds: float) -> None:
         """Let time pass (everything keeps moving through the physics)."""

@@ -42,13 +42,15 @@ def _scene(world: World, xyz: dict[str, np.ndarray], colours) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=SCENE_COLUMNS).astype({"capacity": "Int64"})
 
 
-def perceive_scene(world: World, sigma: float, seed: int, n_frames: int = 10, fps: float = 30.0) -> pd.DataFrame:
+def perceive_scene(world: World, sigma: float, seed: int, n_frames: int = 10, fps: float = 30.0,
+                   colours: dict[str, tuple[float, float, float]] | None = None) -> pd.DataFrame:
     """The scene as the robot's camera perceives it (schemas.Scene).
 
     Positions: the mean of ``n_frames`` noisy camera frames (eq. 2, ``sigma`` m per axis)
     taken ``1/fps`` s of sim time apart (the world keeps running). Colours: rendered by the
     desk cameras (median of each object's visible pixels). An object is perceived at the desk
-    whose top footprint contains its perceived xy (else the nearest desk).
+    whose top footprint contains its perceived xy (else the nearest desk). ``colours``: as
+    ``World.perceived_colours`` returns them, rendered earlier (None: rendered now).
     """
     world.start_recording(fps)
     world.step(max(0, int(round((n_frames - 1) * world.params.physics_hz / fps))))
@@ -57,7 +59,7 @@ def perceive_scene(world: World, sigma: float, seed: int, n_frames: int = 10, fp
     frames = observe(poses, sigma, seed)
     mean = frames.groupby("object_id")[["x", "y", "z"]].mean()
     xyz = {oid: mean.loc[oid].to_numpy() for oid in world.objects}
-    return _scene(world, xyz, world.perceived_colours())
+    return _scene(world, xyz, world.perceived_colours() if colours is None else colours)
 
 
 def true_scene(world: World, colours: str = "declared") -> pd.DataFrame:

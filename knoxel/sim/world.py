@@ -18,6 +18,7 @@ import pybullet_data
 
 from knoxel.scenario import Desk, SceneObject
 from knoxel.sim.params import SimParams
+from knoxel.sim.rest import Mode, RestGuard
 
 # collision groups: desks/floor, objects, robot
 GROUP_STATIC, GROUP_OBJECT, GROUP_ROBOT = 1, 2, 4
@@ -156,6 +157,7 @@ class World:
         self._by_body: dict[int, str] = {}
         self._recording: _Recording | None = None
         self.robot = None  # set by knoxel.sim.robot.Robot
+        self.rest = RestGuard(self)
         cid = self.client
         pr = self.params
         p.setTimeStep(1.0 / pr.physics_hz, physicsClientId=cid)
@@ -285,9 +287,15 @@ class World:
         return 1.0 / self.params.physics_hz
 
     def step(self, n: int = 1) -> None:
-        """Advance the physics by ``n`` steps, sampling poses for an active recording."""
+        """Advance the physics by ``n`` steps, sampling poses for an active recording.
+
+        A step where every object rests clear of the robot solves no contact of theirs
+        (``knoxel.sim.rest``); the clock and the recording advance the same."""
         for _ in range(n):
-            p.stepSimulation(physicsClientId=self.client)
+            mode = self.rest.mode()
+            if mode is not Mode.SKIP:
+                p.stepSimulation(physicsClientId=self.client)
+            self.rest.after_step(mode)
             self.steps += 1
             self.time = self.steps * self.dt
             rec = self._recording

@@ -1,0 +1,145 @@
+"""When the physics may rest: objects at rest and clear of the robot need no contact solving.
+
+The robot is driven kinematically (its joints are set every step, ``knoxel.sim.arm``), so the
+physics only matters for the objects. Each world step is one of three kinds (``RestGuard.mode``):
+
+- ``FULL``: every body is simulated. Something moves, or the robot's hand (with its load) is
+  within ``SimParams.rest_margin`` of an object: anything that touches or moves gets the full
+  physics.
+- ``CARRY``: the robot carries an object clear of every other object, all of them at rest: those
+  are put to sleep (Bullet solves no contact of theirs, and they do not creep), the robot and
+  its load are simulated.
+- ``SKIP``: nothing held, every object at rest and clear of the robot: no physics step at all.
+  The clock, the robot's kinematic motion and the camera's recording go on as before, so the
+  camera still records a frame at every ``1/fps`` of simulated time.
+
+An object is at rest once its speed (and its rim's spin speed) stayed below
+``SimParams.rest_speed`` for ``SimParams.rest_after`` seconds of simulated physics. The
+margin is tested on axis-aligned bounding boxes, again whenever the hand may have moved by the
+slack left beyond it (``Robot.travel`` bounds the hand's path), so the hand and its load never
+come within the margin of a resting object unseen.
+``SimParams.fast_rest = False`` is the reference: every step at full physics.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections import Counter
+
+import pybullet as p
+
+
+class Mode(enum.Enum):
+    FULL = "full"
+    CARRY = "carry"
+    SKIP = "skip"
+
+
+class RestGuard:
+    """Decides the kind of every step of one ``World`` and keeps resting objects asleep or frozen."""
+
+    def __init__(self, world):
+        self.world = world
+        pr = world.params
+        self.enabled = pr.fast_rest
+        self.need = max(1, int(round(pr.rest_after * pr.physics_hz)))
+        self.speed = pr.rest_speed
+        self.margin = pr.rest_margin
+        self.still: dict[int, int] = {}  # body -> consecutive simulated steps at rest
+        self.resting: set[int] = set()  # bodies at rest for ``need`` steps or more
+        self.asleep: set[int] = set()
+        self._boxes: list[tuple[int, tuple, tuple]] | None = None  # object AABBs while nothing moved
+        self._clear: tuple | None = None  # (held body, Robot.travel, slack) when last found clear
+        self.counts: Counter = Counter()  # steps per Mode, for the benchmarks
+
+    # ------------------------------------------------------------------ the decision
+    def mode(self) -> Mode:
+        if not self.enabled:
+            return Mode.FULL
+        w = self.world
+        robot = w.robot
+        held = w.objects[robot.held.obj].body if robot is not None and robot.held is not None else None
+        moving = len(w.objects) - len(self.resting) - (1 if held is not None and held not in self.resting else 0)
+        if moving > 0 or self._near(robot, held):
+            self._wake()
+            return Mode.FULL
+        if held is None:
+            return Mode.SKIP
+        self._sleep(held)
+        return Mode.CARRY
+
+    def after_step(self, mode: Mode) -> None:
+        """Count the step; after a simulated step, update which objects are at rest."""
+        self.counts[mode] += 1
+        if mode is Mode.SKIP or not self.enabled:
+            return
+        cid = self.world.client
+        if mode is Mode.FULL:
+            self._boxes = None  # anything may have moved
+            self._clear = None
+        speed2 = self.speed * self.speed
+        for o in self.world.objects.values():
+            b = o.body
+            if b in self.asleep:
+                continue
+            lin, ang = p.getBaseVelocity(b, physicsClientId=cid)
+            rim = max(o.extent) / 2
+            at_rest = lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2 < speed2 \
+                and (ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2) * rim * rim < speed2
+            n = self.still[b] = self.still.get(b, 0) + 1 if at_rest else 0
+            if n >= self.need:
+                self.resting.add(b)
+            else:
+                self.resting.discard(b)
+
+    # ------------------------------------------------------------------ geometry
+    def _object_boxes(self) -> list[tuple[int, tuple, tuple]]:
+        if self._boxes is None:
+            cid = self.world.client
+            self._boxes = [(o.body, *p.getAABB(o.body, physicsClientId=cid)) for o in self.world.objects.values()]
+        return self._boxes
+
+    def _near(self, robot, held: int | None) -> bool:
+        """Whether the robot's hand or its load comes within the margin of another object's box.
+
+        The boxes are measured again only once the hand may have moved (``Robot.travel``, a bound
+        on its path) by the slack they had beyond the margin when last measured."""
+        if robot is None:
+            return False
+        if self._clear is not None and self._clear[0] == held and robot.travel - self._clear[1] < self._clear[2]:
+            return False
+        cid = self.world.client
+        boxes = [p.getAABB(robot.arm, link, physicsClientId=cid) for link in robot.touch_links]
+        if held is not None:
+            boxes.append(p.getAABB(held, physicsClientId=cid))
+        lo = [min(b[0][k] for b in boxes) for k in range(3)]
+        hi = [max(b[1][k] for b in boxes) for k in range(3)]
+        gap = float("inf")  # the least separation of the boxes along some axis: a lower bound of their distance
+        for body, olo, ohi in self._object_boxes():
+            if body != held:
+                gap = min(gap, max(olo[0] - hi[0], lo[0] - ohi[0], olo[1] - hi[1], lo[1] - ohi[1],
+                                   olo[2] - hi[2], lo[2] - ohi[2]))
+        if gap < self.margin:
+            self._clear = None
+            return True
+        self._clear = (held, robot.travel, gap - self.margin)
+        return False
+
+    # ------------------------------------------------------------------ sleeping objects
+    def _sleep(self, held: int) -> None:
+        cid = self.world.client
+        for o in self.world.objects.values():
+            b = o.body
+            if b != held and b not in self.asleep:
+                p.changeDynamics(b, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING | p.ACTIVATION_STATE_SLEEP,
+                                 physicsClientId=cid)
+                self.asleep.add(b)
+
+    def _wake(self) -> None:
+        if not self.asleep:
+            return
+        cid = self.world.client
+        for b in self.asleep:
+            p.changeDynamics(b, -1, activationState=p.ACTIVATION_STATE_WAKE_UP | p.ACTIVATION_STATE_DISABLE_SLEEPING,
+                             physicsClientId=cid)
+        self.asleep.clear()
