@@ -1,12 +1,18 @@
-"""Speed of the simulated demonstrations of a scenario (experiment 1 by default).
+"""Speed of the simulated robots: the demonstrations and the learning robot's execution.
 
-Run: ``python benchmarks/bench_simulation.py [SCENARIO.yaml]``. Prints sim seconds, wall
-seconds and the realtime factor of ``simulate_demonstrations``, and the same number of bare
-``stepSimulation`` calls in the same (settled) world, for the ratio of overhead over physics.
+Run: ``python benchmarks/bench_simulation.py [SCENARIO.yaml ...]`` (default: both paper
+experiments). For each scenario it prints the simulated seconds, wall seconds and realtime
+factor of ``simulate_demonstrations`` and of the learning robot executing the plan the
+planner makes for the paper's concepts (``execute_plan``, the real replanner), each beside
+the wall time of as many bare ``stepSimulation`` calls in the same settled world (every
+object simulated, nothing skipped), measured in the same run: the ratio full / bare is the
+overhead of the robot, IK and recording over the physics alone, less what the resting
+objects save (``knoxel.sim.rest``). ``--reference`` measures with ``SimParams(fast_rest=False)``.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
@@ -14,41 +20,119 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import pybullet as p  # noqa: E402
+
 from benchmarks._table import print_table  # noqa: E402
+from knoxel.execution import execute_plan  # noqa: E402
 from knoxel.scenario import load_scenario  # noqa: E402
-from knoxel.sim import SimParams, build_demo_world, simulate_demonstrations  # noqa: E402
+from knoxel.sim import (  # noqa: E402
+    Body, SimParams, build_demo_world, build_reproduction, derive_seed, perceive_scene, simulate_demonstrations,
+)
+from tests.execution.plans import EXP1_CONCEPTS, EXP2_CONCEPTS, RealReplanner  # noqa: E402
+
+CONCEPTS = {"experiment1": EXP1_CONCEPTS, "experiment2": EXP2_CONCEPTS}  # what the learner learns from them
+TARGETS = {"execution": 30.0, "demonstrations": 20.0}  # issue 13: x realtime, experiment 2
+MAX_RATIO = 1.5  # issue 13: full / bare wall time
 
 
-def measure(path: str | Path = ROOT / "scenarios" / "experiment1.yaml") -> dict:
-    """sim seconds, wall seconds of the full demonstrations and of as many bare physics steps."""
+def bare_seconds(world, steps: int) -> float:
+    """Wall seconds of ``steps`` bare ``stepSimulation`` calls of ``world`` (every body simulated)."""
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        p.stepSimulation(physicsClientId=world.client)
+    return time.perf_counter() - t0
+
+
+def _row(what: str, sim: float, wall: float, bare: float, hz: float, modes=None) -> dict:
+    return dict(what=what, sim=sim, wall=wall, bare=bare, steps=int(round(sim * hz)), realtime=sim / wall,
+                bare_realtime=sim / bare, ratio=wall / bare, modes=dict(modes or {}))
+
+
+def measure_demonstrations(path: str | Path, params: SimParams) -> dict:
+    """The demonstrations against bare physics in the settled world of demonstration 0."""
     scenario = load_scenario(path)
-    params = SimParams()
     t0 = time.perf_counter()
     record = simulate_demonstrations(scenario, params)
     wall = time.perf_counter() - t0
     sim = float(record.true_poses.groupby("demo")["time"].max().sum())
-    steps = int(round(sim * params.physics_hz))
-
-    world = build_demo_world(scenario, 0, params)
-    try:
-        t0 = time.perf_counter()
-        world.step(steps)
-        bare = time.perf_counter() - t0
-    finally:
-        world.close()
-    return dict(scenario=scenario.name, physics_hz=params.physics_hz, steps=steps, sim=sim, wall=wall, bare=bare,
-                realtime=sim / wall, bare_realtime=sim / bare, ratio=wall / bare)
+    with build_demo_world(scenario, 0, params) as world:
+        bare = bare_seconds(world, int(round(sim * params.physics_hz)))
+    return dict(_row("demonstrations", sim, wall, bare, params.physics_hz), scenario=scenario.name)
 
 
-def main(path: str = str(ROOT / "scenarios" / "experiment1.yaml")) -> None:
-    m = measure(path)
-    print(f"scenario: {m['scenario']}  physics: {m['physics_hz']:g} Hz, {m['steps']} steps")
-    print_table(["run", "sim s", "wall s", "x realtime"], [
-        ("demonstrations (full)", f"{m['sim']:.1f}", f"{m['wall']:.2f}", f"{m['realtime']:.1f}"),
-        ("bare stepSimulation", f"{m['sim']:.1f}", f"{m['bare']:.2f}", f"{m['bare_realtime']:.1f}"),
-    ])
-    print(f"full / bare wall time: {m['ratio']:.2f}")
+def measure_execution(path: str | Path, params: SimParams) -> dict:
+    """The learning robot executing the planner's plan for the paper's concepts, against bare
+    physics in the settled reproduction world. The plan is made before the clock starts."""
+    scenario = load_scenario(path)
+    replan = RealReplanner(scenario, CONCEPTS[scenario.name])
+    with build_reproduction(scenario, params) as world:
+        scene = perceive_scene(world, scenario.vision.sigma, derive_seed(scenario.seed, "bench", "plan"))
+        plan = replan(scene, scenario.reproduction.robot.desk, None)
+        t_sim, t0 = world.time, time.perf_counter()
+        result = execute_plan(Body(world, world.robot), plan, replan, sigma=scenario.vision.sigma,
+                              seed=derive_seed(scenario.seed, "execute"), fps=scenario.vision.fps)
+        wall = time.perf_counter() - t0
+        sim = world.time - t_sim
+        modes = {m.value: n for m, n in world.rest.counts.items()}
+    if not result.completed:
+        sys.exit(f"bench_simulation: {scenario.name}: execution did not complete: {result.failure}")
+    with build_reproduction(scenario, params) as world:
+        bare = bare_seconds(world, int(round(sim * params.physics_hz)))
+    return dict(_row("execution", sim, wall, bare, params.physics_hz, modes), scenario=scenario.name,
+                plan_length=len(plan))
+
+
+def measure(path: str | Path = ROOT / "scenarios" / "experiment2.yaml", params: SimParams | None = None) -> dict:
+    """Both robots of one scenario: {"demonstrations": ..., "execution": ...}."""
+    params = params or SimParams()
+    return {"demonstrations": measure_demonstrations(path, params), "execution": measure_execution(path, params)}
+
+
+def rows(ms: list[dict]) -> list[list[str]]:
+    out = []
+    for m in ms:
+        for what in ("demonstrations", "execution"):
+            r = m[what]
+            out.append([r["scenario"], what, f"{r['sim']:.1f}", f"{r['wall']:.2f}", f"{r['realtime']:.1f}",
+                        f"{r['bare']:.2f}", f"{r['bare_realtime']:.1f}", f"{r['ratio']:.2f}",
+                        ", ".join(f"{k} {v}" for k, v in r["modes"].items()) or "-"])
+    return out
+
+
+HEADERS = ["scenario", "robot", "sim s", "wall s", "x realtime", "bare wall s", "bare x realtime", "full / bare",
+           "steps by kind (execution)"]
+
+
+def target_rows(ms: list[dict]) -> list[list[str]]:
+    """Issue 13's figures of the robots (experiment 2): [figure, measured, target, met]."""
+    out = []
+    for m in ms:
+        if m["execution"]["scenario"] != "experiment2":
+            continue
+        for what, label in (("execution", "learning robot's execution"), ("demonstrations", "demonstrations")):
+            r = m[what]
+            out.append([f"experiment 2, {label}: x realtime", f"{r['realtime']:.1f}", f">= {TARGETS[what]:g}",
+                        "yes" if r["realtime"] >= TARGETS[what] else "no"])
+            out.append([f"experiment 2, {label}: wall / bare stepSimulation", f"{r['ratio']:.2f}",
+                        f"<= {MAX_RATIO:g}", "yes" if r["ratio"] <= MAX_RATIO else "no"])
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenarios", nargs="*", default=[str(ROOT / "scenarios" / f"{n}.yaml")
+                                                     for n in ("experiment1", "experiment2")])
+    ap.add_argument("--reference", action="store_true", help="every step at full physics (SimParams.fast_rest=False)")
+    args = ap.parse_args(argv)
+    params = SimParams(fast_rest=not args.reference)
+    ms = [measure(s, params) for s in args.scenarios]
+    print(f"physics: {params.physics_hz:g} Hz, {params.solver_iterations} solver iterations, "
+          f"fast_rest={params.fast_rest}")
+    print_table(HEADERS, rows(ms))
+    if target_rows(ms):
+        print()
+        print_table(["figure", "measured", "target", "met"], target_rows(ms))
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    main()

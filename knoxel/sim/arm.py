@@ -62,23 +62,22 @@ class Arm:
         self._joint_move(TUCK)
 
     def tcp(self) -> np.ndarray:
+        self.sync()
         return np.array(p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=self.cid)[4])
 
     def _tcp_orn(self):
+        self.sync()
         return p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=self.cid)[5]
 
     def _apply(self, base: BasePose, q, finger: float, zero_velocity: bool = False) -> None:
-        cid, pr = self.cid, self.params
+        """Command the base pose, joints and fingers (with the velocities that lead there from the
+        last command). While the physics rests (``knoxel.sim.rest``) nothing reads the robot's
+        pybullet state, so it is written only when something does (``sync``)."""
         dt = self.world.dt
-        orn = p.getQuaternionFromEuler([0, 0, base.yaw])
         prev = getattr(self, "_last_base", None)
-        p.resetBasePositionAndOrientation(self.arm, [base.x, base.y, pr.arm_mount_height], orn, physicsClientId=cid)
-        p.resetBasePositionAndOrientation(self.base_body, [base.x, base.y, pr.arm_mount_height / 2], orn,
-                                          physicsClientId=cid)
+        vw = None
         if prev is not None and not zero_velocity:
-            v = [(base.x - prev.x) / dt, (base.y - prev.y) / dt, 0]
-            w = [0, 0, _wrap(base.yaw - prev.yaw) / dt]
-            p.resetBaseVelocity(self.arm, v, w, physicsClientId=cid)
+            vw = ([(base.x - prev.x) / dt, (base.y - prev.y) / dt, 0], [0, 0, _wrap(base.yaw - prev.yaw) / dt])
         self._last_base = BasePose(base.x, base.y, base.yaw)
         last_q = getattr(self, "_last_q", None)
         targets = [float(v) for v in q] + [finger, finger]
@@ -86,10 +85,9 @@ class Arm:
             vels = [0.0] * len(targets)
         else:
             vels = [(a - b) / dt for a, b in zip(targets, last_q)]
-        p.resetJointStatesMultiDof(self.arm, IK_JOINTS, [[v] for v in targets], [[v] for v in vels],
-                                   physicsClientId=cid)
-        p.setJointMotorControlArray(self.arm, IK_JOINTS, p.POSITION_CONTROL, targetPositions=targets,
-                                    forces=[500.0] * 7 + [100.0, 100.0], physicsClientId=cid)
+        self._pending = (base, vw, targets, vels)
+        if not self.world.rest.skipping():
+            self.sync()
         self._last_q = targets
         q = np.array(q, dtype=float)
         # knoxel.sim.rest: a bound on how far the hand (and what it holds) moved
@@ -97,9 +95,28 @@ class Arm:
             abs(_wrap(base.yaw - self.base.yaw)) + float(np.abs(q - self.q).sum())) + 2 * abs(finger - self.finger)
         self.base, self.q, self.finger = base, q, finger
 
+    def sync(self) -> None:
+        """Write the last commanded state into pybullet, if it is not there yet."""
+        pending = getattr(self, "_pending", None)
+        if pending is None:
+            return
+        self._pending = None
+        base, vw, targets, vels = pending
+        cid, pr = self.cid, self.params
+        orn = p.getQuaternionFromEuler([0, 0, base.yaw])
+        p.resetBasePositionAndOrientation(self.arm, [base.x, base.y, pr.arm_mount_height], orn, physicsClientId=cid)
+        p.resetBasePositionAndOrientation(self.base_body, [base.x, base.y, pr.arm_mount_height / 2], orn,
+                                          physicsClientId=cid)
+        if vw is not None:
+            p.resetBaseVelocity(self.arm, vw[0], vw[1], physicsClientId=cid)
+        p.resetJointStatesMultiDof(self.arm, IK_JOINTS, [[v] for v in targets], [[v] for v in vels],
+                                   physicsClientId=cid)
+        p.setJointMotorControlArray(self.arm, IK_JOINTS, p.POSITION_CONTROL, targetPositions=targets,
+                                    forces=[500.0] * 7 + [100.0, 100.0], physicsClientId=cid)
+
     def _step(self, base: BasePose, q, finger: float) -> None:
         moved = (base.x, base.y, base.yaw) != (self.base.x, self.base.y, self.base.yaw) \
-            or finger != self.finger or not np.array_equal(np.asarray(q, dtype=float), self.q)
+            or finger != self.finger or bool((np.asarray(q, dtype=float) != self.q).any())
         if moved or not self._still:
             # a still robot was set once with zero velocity; its position motors hold it
             self._apply(base, q, finger, zero_velocity=not moved)
@@ -220,6 +237,7 @@ class Arm:
 
     def _attach(self, obj: str, width: float) -> None:
         cid = self.cid
+        self.sync()
         body = self.world.objects[obj].body
         ls = p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=cid)
         ppos, porn = ls[0], ls[1]

@@ -51,6 +51,12 @@ class RestGuard:
         self._boxes: list[tuple[int, tuple, tuple]] | None = None  # object AABBs while nothing moved
         self._clear: tuple | None = None  # (held body, Robot.travel, slack) when last found clear
         self.counts: Counter = Counter()  # steps per Mode, for the benchmarks
+        self.last: Mode | None = None
+        self._rim2: list[tuple[int, float]] = []
+
+    def skipping(self) -> bool:
+        """Whether the last step was skipped (the next one likely is too: the robot's state may wait)."""
+        return self.last is Mode.SKIP
 
     # ------------------------------------------------------------------ the decision
     def mode(self) -> Mode:
@@ -71,6 +77,7 @@ class RestGuard:
     def after_step(self, mode: Mode) -> None:
         """Count the step; after a simulated step, update which objects are at rest."""
         self.counts[mode] += 1
+        self.last = mode
         if mode is Mode.SKIP or not self.enabled:
             return
         cid = self.world.client
@@ -78,19 +85,24 @@ class RestGuard:
             self._boxes = None  # anything may have moved
             self._clear = None
         speed2 = self.speed * self.speed
-        for o in self.world.objects.values():
-            b = o.body
-            if b in self.asleep:
+        asleep = self.asleep
+        for b, rim2 in self._rims():
+            if b in asleep:
                 continue
             lin, ang = p.getBaseVelocity(b, physicsClientId=cid)
-            rim = max(o.extent) / 2
             at_rest = lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2 < speed2 \
-                and (ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2) * rim * rim < speed2
+                and (ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2) * rim2 < speed2
             n = self.still[b] = self.still.get(b, 0) + 1 if at_rest else 0
             if n >= self.need:
                 self.resting.add(b)
             else:
                 self.resting.discard(b)
+
+    def _rims(self) -> list[tuple[int, float]]:
+        """(body, squared half of its largest extent) of every object: its rim's lever for spin."""
+        if len(self._rim2) != len(self.world.objects):
+            self._rim2 = [(o.body, (max(o.extent) / 2) ** 2) for o in self.world.objects.values()]
+        return self._rim2
 
     # ------------------------------------------------------------------ geometry
     def _object_boxes(self) -> list[tuple[int, tuple, tuple]]:
@@ -109,6 +121,7 @@ class RestGuard:
         if self._clear is not None and self._clear[0] == held and robot.travel - self._clear[1] < self._clear[2]:
             return False
         cid = self.world.client
+        robot.sync()
         boxes = [p.getAABB(robot.arm, link, physicsClientId=cid) for link in robot.touch_links]
         if held is not None:
             boxes.append(p.getAABB(held, physicsClientId=cid))

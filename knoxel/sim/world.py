@@ -294,6 +294,8 @@ class World:
         for _ in range(n):
             mode = self.rest.mode()
             if mode is not Mode.SKIP:
+                if self.robot is not None:
+                    self.robot.sync()
                 p.stepSimulation(physicsClientId=self.client)
             self.rest.after_step(mode)
             self.steps += 1
@@ -488,6 +490,8 @@ class World:
     def render_desk(self, desk_id: str) -> tuple[np.ndarray, np.ndarray]:
         """RGB image (h, w, 3) uint8 and segmentation mask (h, w) of the desk camera."""
         pr, d = self.params, self.desks[desk_id]
+        if self.robot is not None:
+            self.robot.sync()  # the camera sees the robot where it is
         eye = [d.xy[0], d.xy[1] - pr.camera_back, self.desk_top + pr.camera_up]
         target = [d.xy[0], d.xy[1] + 0.05, self.desk_top]
         view = p.computeViewMatrix(eye, target, [0, 0, 1], physicsClientId=self.client)
