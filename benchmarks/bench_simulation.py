@@ -13,7 +13,10 @@ objects save (``knoxel.sim.rest``). ``--reference`` measures with ``SimParams(fa
 from __future__ import annotations
 
 import argparse
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -33,6 +36,8 @@ from tests.execution.plans import EXP1_CONCEPTS, EXP2_CONCEPTS, RealReplanner  #
 CONCEPTS = {"experiment1": EXP1_CONCEPTS, "experiment2": EXP2_CONCEPTS}  # what the learner learns from them
 TARGETS = {"execution": 30.0, "demonstrations": 20.0}  # issue 13: x realtime, experiment 2
 MAX_RATIO = 1.5  # issue 13: full / bare wall time
+MAKE_DEMO = 35.0  # issue 13: s wall, `make demo` after set-up
+KNOXEL = ROOT / ".venv" / "bin" / "knoxel"
 
 
 def bare_seconds(world, steps: int) -> float:
@@ -82,6 +87,21 @@ def measure_execution(path: str | Path, params: SimParams) -> dict:
                 plan_length=len(plan))
 
 
+def measure_make_demo() -> float:
+    """Wall seconds of what ``make demo`` runs (``knoxel demo`` of both paper experiments) into a fresh data dir."""
+    data = Path(tempfile.mkdtemp(prefix="knoxel-demo-"))
+    try:
+        t0 = time.perf_counter()
+        r = subprocess.run([str(KNOXEL), "demo", *(str(ROOT / "scenarios" / f"{n}.yaml") for n in CONCEPTS),
+                            "--data", str(data)], cwd=ROOT, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+    finally:
+        shutil.rmtree(data, ignore_errors=True)
+    if r.returncode != 0:
+        sys.exit(f"bench_simulation: knoxel demo failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
+    return wall
+
+
 def measure(path: str | Path = ROOT / "scenarios" / "experiment2.yaml", params: SimParams | None = None) -> dict:
     """Both robots of one scenario: {"demonstrations": ..., "execution": ...}."""
     params = params or SimParams()
@@ -103,9 +123,12 @@ HEADERS = ["scenario", "robot", "sim s", "wall s", "x realtime", "bare wall s", 
            "steps by kind (execution)"]
 
 
-def target_rows(ms: list[dict]) -> list[list[str]]:
-    """Issue 13's figures of the robots (experiment 2): [figure, measured, target, met]."""
+def target_rows(ms: list[dict], make_demo: float | None = None) -> list[list[str]]:
+    """Issue 13's figures of the robots (experiment 2) and of ``make demo``: [figure, measured, target, met]."""
     out = []
+    if make_demo is not None:
+        out.append(["`make demo` (both paper experiments, fresh data dir), s wall", f"{make_demo:.1f}",
+                    f"<= {MAKE_DEMO:g}", "yes" if make_demo <= MAKE_DEMO else "no"])
     for m in ms:
         if m["execution"]["scenario"] != "experiment2":
             continue
@@ -123,15 +146,17 @@ def main(argv=None) -> None:
     ap.add_argument("scenarios", nargs="*", default=[str(ROOT / "scenarios" / f"{n}.yaml")
                                                      for n in ("experiment1", "experiment2")])
     ap.add_argument("--reference", action="store_true", help="every step at full physics (SimParams.fast_rest=False)")
+    ap.add_argument("--make-demo", action="store_true", help="also time `knoxel demo` of both paper experiments")
     args = ap.parse_args(argv)
     params = SimParams(fast_rest=not args.reference)
+    demo = measure_make_demo() if args.make_demo else None
     ms = [measure(s, params) for s in args.scenarios]
     print(f"physics: {params.physics_hz:g} Hz, {params.solver_iterations} solver iterations, "
           f"fast_rest={params.fast_rest}")
     print_table(HEADERS, rows(ms))
-    if target_rows(ms):
+    if target_rows(ms, demo):
         print()
-        print_table(["figure", "measured", "target", "met"], target_rows(ms))
+        print_table(["figure", "measured", "target", "met"], target_rows(ms, demo))
 
 
 if __name__ == "__main__":

@@ -8,7 +8,8 @@
   whole command's wall time. The command's fixed cost (interpreter, imports, Prefect's temporary
   server) is measured by ``knoxel run ... --until simulate`` with everything cached.
 * One downstream stage alone: ``knoxel stage concepts ... --set learn.place_decimals=4``.
-* The simulator: realtime factor of the demonstrations and against bare ``stepSimulation``
+* The simulator: realtime factor of the demonstrations and of the learning robot's execution,
+  each against bare ``stepSimulation`` of the same world over the same simulated time
   (``bench_simulation.py``).
 * The projection search, pruned against exhaustive (``bench_projection_search.py``, small sizes).
 * The planners against each other on the paper's scenes (``bench_planners.py``), and the
@@ -136,15 +137,23 @@ def pipeline_rows(data_root: Path) -> list[list[str]]:
     return rows
 
 
-def simulation_rows() -> list[list[str]]:
+def simulation_rows(targets: list[list[str]] | None = None) -> list[list[str]]:
+    """The robots of both paper scenarios beside bare stepSimulation; issue 13's figures into ``targets``."""
     ms = [bench_simulation.measure(ROOT / "scenarios" / f"{n}.yaml") for n in SCENARIOS]
-    return [
-        ["simulation", "demonstrations: sim s / wall s", *(f"{m['sim']:.1f} / {m['wall']:.2f}" for m in ms), "s"],
-        ["simulation", "realtime factor, full demonstrations", *(f"{m['realtime']:.1f}" for m in ms), "x realtime"],
-        ["simulation", "realtime factor, bare stepSimulation", *(f"{m['bare_realtime']:.1f}" for m in ms),
-         f"x realtime, same steps ({ms[0]['physics_hz']:g} Hz), settled world"],
-        ["simulation", "full / bare wall time", *(f"{m['ratio']:.2f}" for m in ms), "overhead of robot, IK, recording"],
-    ]
+    if targets is not None:
+        targets += bench_simulation.target_rows(ms, bench_simulation.measure_make_demo())
+    rows = []
+    for what in ("demonstrations", "execution"):
+        rs = [m[what] for m in ms]
+        rows += [
+            ["simulation", f"{what}: sim s / wall s", *(f"{r['sim']:.1f} / {r['wall']:.2f}" for r in rs), "s"],
+            ["simulation", f"{what}: x realtime", *(f"{r['realtime']:.1f}" for r in rs), "x realtime"],
+            ["simulation", f"{what}: bare stepSimulation, x realtime", *(f"{r['bare_realtime']:.1f}" for r in rs),
+             f"x realtime, same sim time ({rs[0]['steps']} / {rs[1]['steps']} steps at 240 Hz), settled world"],
+            ["simulation", f"{what}: full / bare wall time", *(f"{r['ratio']:.2f}" for r in rs),
+             "robot, IK, recording over the physics, less what resting objects save"],
+        ]
+    return rows
 
 
 def search_rows(sizes: list[int], budget: float) -> list[list[str]]:
@@ -198,11 +207,12 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[list[str]] = []
+    targets: list[list[str]] = []  # issue 13: [figure, measured, target, met]
     if not args.skip_runs:
         root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
         rows += pipeline_rows(root)
     print("  simulation ...", file=sys.stderr, flush=True)
-    rows += simulation_rows()
+    rows += simulation_rows(targets)
     print("  projection search ...", file=sys.stderr, flush=True)
     rows += search_rows(args.search_sizes, args.search_budget)
     print("  planners ...", file=sys.stderr, flush=True)
@@ -214,6 +224,9 @@ def main(argv=None) -> None:
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)
+    if targets:
+        print("\nissue 13 targets:\n")
+        print_table(["figure", "measured", "target", "met"], targets)
     if args.manipulation_seeds > 0:
         print("  manipulation ...", file=sys.stderr, flush=True)
         results = bench_manipulation.run(args.manipulation_seeds, jobs=args.manipulation_jobs)

@@ -54,6 +54,16 @@ class RestGuard:
         self.last: Mode | None = None
         self._rim2: list[tuple[int, float]] = []
 
+    def forget(self) -> None:
+        """Count no object at rest any more (every body simulated until it is again): after a body
+        was moved from outside the physics (``resetBasePositionAndOrientation``), which no
+        simulated step has seen."""
+        self.still.clear()
+        self.resting.clear()
+        self._boxes = None
+        self._clear = None
+        self._wake()
+
     def skipping(self) -> bool:
         """Whether the last step was skipped (the next one likely is too: the robot's state may wait)."""
         return self.last is Mode.SKIP

@@ -290,7 +290,8 @@ class World:
         """Advance the physics by ``n`` steps, sampling poses for an active recording.
 
         A step where every object rests clear of the robot solves no contact of theirs
-        (``knoxel.sim.rest``); the clock and the recording advance the same."""
+        (``knoxel.sim.rest``); the clock and the recording advance the same. A body moved
+        from outside the physics needs ``self.rest.forget()`` (``settle`` does it)."""
         for _ in range(n):
             mode = self.rest.mode()
             if mode is not Mode.SKIP:
@@ -308,7 +309,11 @@ class World:
         self.step(max(0, int(round(seconds * self.params.physics_hz))))
 
     def settle(self, max_time: float = 5.0, still_for: float = 0.2, ids: Iterable[str] | None = None) -> bool:
-        """Step until the objects (all, or ``ids``) have been at rest for ``still_for`` s."""
+        """Step until the objects (all, or ``ids``) have been at rest for ``still_for`` s.
+
+        Every object is simulated from the start (``RestGuard.forget``): a settle follows
+        objects put in place from outside the physics."""
+        self.rest.forget()
         ids = list(ids) if ids is not None else list(self.objects)
         need = max(1, int(still_for * self.params.physics_hz))
         still, t_end = 0, self.time + max_time
