@@ -7,7 +7,8 @@ planner makes for the paper's concepts (``execute_plan``, the real replanner), e
 the wall time of as many bare ``stepSimulation`` calls in the same settled world (every
 object simulated, nothing skipped), measured in the same run: the ratio full / bare is the
 overhead of the robot, IK and recording over the physics alone, less what the resting
-objects save (``knoxel.sim.rest``). ``--reference`` measures with ``SimParams(fast_rest=False)``.
+objects save (``knoxel.sim.rest``). Beside wall time it gives CPU time, which a machine shared
+with other jobs inflates less. ``--reference`` measures with ``SimParams(fast_rest=False)``.
 """
 
 from __future__ import annotations
@@ -40,29 +41,40 @@ MAKE_DEMO = 35.0  # issue 13: s wall, `make demo` after set-up
 KNOXEL = ROOT / ".venv" / "bin" / "knoxel"
 
 
-def bare_seconds(world, steps: int) -> float:
-    """Wall seconds of ``steps`` bare ``stepSimulation`` calls of ``world`` (every body simulated)."""
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        p.stepSimulation(physicsClientId=world.client)
-    return time.perf_counter() - t0
+class Clock:
+    """Wall and CPU seconds of a block (CPU time: what the run would take on a core of its own)."""
+
+    def __enter__(self) -> "Clock":
+        self.w0, self.c0 = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.wall, self.cpu = time.perf_counter() - self.w0, time.process_time() - self.c0
 
 
-def _row(what: str, sim: float, wall: float, bare: float, hz: float, modes=None) -> dict:
-    return dict(what=what, sim=sim, wall=wall, bare=bare, steps=int(round(sim * hz)), realtime=sim / wall,
-                bare_realtime=sim / bare, ratio=wall / bare, modes=dict(modes or {}))
+def bare_seconds(world, steps: int) -> Clock:
+    """Wall and CPU seconds of ``steps`` bare ``stepSimulation`` calls of ``world`` (every body simulated)."""
+    with Clock() as c:
+        for _ in range(steps):
+            p.stepSimulation(physicsClientId=world.client)
+    return c
+
+
+def _row(what: str, sim: float, run: Clock, bare: Clock, hz: float, modes=None) -> dict:
+    return dict(what=what, sim=sim, wall=run.wall, bare=bare.wall, steps=int(round(sim * hz)),
+                realtime=sim / run.wall, bare_realtime=sim / bare.wall, ratio=run.wall / bare.wall,
+                cpu_realtime=sim / run.cpu, cpu_ratio=run.cpu / bare.cpu, modes=dict(modes or {}))
 
 
 def measure_demonstrations(path: str | Path, params: SimParams) -> dict:
     """The demonstrations against bare physics in the settled world of demonstration 0."""
     scenario = load_scenario(path)
-    t0 = time.perf_counter()
-    record = simulate_demonstrations(scenario, params)
-    wall = time.perf_counter() - t0
+    with Clock() as run:
+        record = simulate_demonstrations(scenario, params)
     sim = float(record.true_poses.groupby("demo")["time"].max().sum())
     with build_demo_world(scenario, 0, params) as world:
         bare = bare_seconds(world, int(round(sim * params.physics_hz)))
-    return dict(_row("demonstrations", sim, wall, bare, params.physics_hz), scenario=scenario.name)
+    return dict(_row("demonstrations", sim, run, bare, params.physics_hz), scenario=scenario.name)
 
 
 def measure_execution(path: str | Path, params: SimParams) -> dict:
@@ -73,17 +85,17 @@ def measure_execution(path: str | Path, params: SimParams) -> dict:
     with build_reproduction(scenario, params) as world:
         scene = perceive_scene(world, scenario.vision.sigma, derive_seed(scenario.seed, "bench", "plan"))
         plan = replan(scene, scenario.reproduction.robot.desk, None)
-        t_sim, t0 = world.time, time.perf_counter()
-        result = execute_plan(Body(world, world.robot), plan, replan, sigma=scenario.vision.sigma,
-                              seed=derive_seed(scenario.seed, "execute"), fps=scenario.vision.fps)
-        wall = time.perf_counter() - t0
+        t_sim = world.time
+        with Clock() as run:
+            result = execute_plan(Body(world, world.robot), plan, replan, sigma=scenario.vision.sigma,
+                                  seed=derive_seed(scenario.seed, "execute"), fps=scenario.vision.fps)
         sim = world.time - t_sim
         modes = {m.value: n for m, n in world.rest.counts.items()}
     if not result.completed:
         sys.exit(f"bench_simulation: {scenario.name}: execution did not complete: {result.failure}")
     with build_reproduction(scenario, params) as world:
         bare = bare_seconds(world, int(round(sim * params.physics_hz)))
-    return dict(_row("execution", sim, wall, bare, params.physics_hz, modes), scenario=scenario.name,
+    return dict(_row("execution", sim, run, bare, params.physics_hz, modes), scenario=scenario.name,
                 plan_length=len(plan))
 
 
@@ -115,12 +127,13 @@ def rows(ms: list[dict]) -> list[list[str]]:
             r = m[what]
             out.append([r["scenario"], what, f"{r['sim']:.1f}", f"{r['wall']:.2f}", f"{r['realtime']:.1f}",
                         f"{r['bare']:.2f}", f"{r['bare_realtime']:.1f}", f"{r['ratio']:.2f}",
+                        f"{r['cpu_realtime']:.1f} / {r['cpu_ratio']:.2f}",
                         ", ".join(f"{k} {v}" for k, v in r["modes"].items()) or "-"])
     return out
 
 
 HEADERS = ["scenario", "robot", "sim s", "wall s", "x realtime", "bare wall s", "bare x realtime", "full / bare",
-           "steps by kind (execution)"]
+           "by CPU time: x realtime / full / bare", "steps by kind (execution)"]
 
 
 def target_rows(ms: list[dict], make_demo: float | None = None) -> list[list[str]]:
@@ -134,8 +147,8 @@ def target_rows(ms: list[dict], make_demo: float | None = None) -> list[list[str
             continue
         for what, label in (("execution", "learning robot's execution"), ("demonstrations", "demonstrations")):
             r = m[what]
-            out.append([f"experiment 2, {label}: x realtime", f"{r['realtime']:.1f}", f">= {TARGETS[what]:g}",
-                        "yes" if r["realtime"] >= TARGETS[what] else "no"])
+            out.append([f"experiment 2, {label}: x realtime (by CPU time: {r['cpu_realtime']:.1f})",
+                        f"{r['realtime']:.1f}", f">= {TARGETS[what]:g}", "yes" if r["realtime"] >= TARGETS[what] else "no"])
             out.append([f"experiment 2, {label}: wall / bare stepSimulation", f"{r['ratio']:.2f}",
                         f"<= {MAX_RATIO:g}", "yes" if r["ratio"] <= MAX_RATIO else "no"])
     return out

@@ -3,9 +3,11 @@
 The robot is driven kinematically (its joints are set every step, ``knoxel.sim.arm``), so the
 physics only matters for the objects. Each world step is one of three kinds (``RestGuard.mode``):
 
-- ``FULL``: every body is simulated. Something moves, or the robot's hand (with its load) is
-  within ``SimParams.rest_margin`` of an object: anything that touches or moves gets the full
-  physics.
+- ``FULL``: every body is simulated: something moves near everything else, or the robot's
+  hand (with its load) is within ``SimParams.rest_margin`` of every object.
+- ``PART``: what moves, what the hand or its load comes within the margin of, and every object
+  within the margin of those (a tower, a pallet and its contents wake together) is simulated;
+  the other objects rest asleep. Anything that touches or moves gets the full physics.
 - ``CARRY``: the robot carries an object clear of every other object, all of them at rest: those
   are put to sleep (Bullet solves no contact of theirs, and they do not creep), the robot and
   its load are simulated.
@@ -31,6 +33,7 @@ import pybullet as p
 
 class Mode(enum.Enum):
     FULL = "full"
+    PART = "part"
     CARRY = "carry"
     SKIP = "skip"
 
@@ -48,7 +51,8 @@ class RestGuard:
         self.still: dict[int, int] = {}  # body -> consecutive simulated steps at rest
         self.resting: set[int] = set()  # bodies at rest for ``need`` steps or more
         self.asleep: set[int] = set()
-        self._boxes: list[tuple[int, tuple, tuple]] | None = None  # object AABBs while nothing moved
+        self._box: dict[int, tuple] = {}  # body -> its AABB (lo, hi), current unless _stale (asleep: always)
+        self._stale = True
         self._clear: tuple | None = None  # (held body, Robot.travel, slack) when last found clear
         self.counts: Counter = Counter()  # steps per Mode, for the benchmarks
         self.last: Mode | None = None
@@ -60,9 +64,9 @@ class RestGuard:
         simulated step has seen."""
         self.still.clear()
         self.resting.clear()
-        self._boxes = None
+        self._stale = True
         self._clear = None
-        self._wake()
+        self._sleep_all_but(None)
 
     def skipping(self) -> bool:
         """Whether the last step was skipped (the next one likely is too: the robot's state may wait)."""
@@ -76,13 +80,13 @@ class RestGuard:
         robot = w.robot
         held = w.objects[robot.held.obj].body if robot is not None and robot.held is not None else None
         moving = len(w.objects) - len(self.resting) - (1 if held is not None and held not in self.resting else 0)
-        if moving > 0 or self._near(robot, held):
-            self._wake()
-            return Mode.FULL
-        if held is None:
-            return Mode.SKIP
-        self._sleep(held)
-        return Mode.CARRY
+        if moving == 0 and not self._near(robot, held):
+            if held is None:
+                return Mode.SKIP
+            self._sleep_all_but({held})
+            return Mode.CARRY
+        self._sleep_all_but(self._awake(robot, held))
+        return Mode.PART if self.asleep else Mode.FULL
 
     def after_step(self, mode: Mode) -> None:
         """Count the step; after a simulated step, update which objects are at rest."""
@@ -91,8 +95,8 @@ class RestGuard:
         if mode is Mode.SKIP or not self.enabled:
             return
         cid = self.world.client
-        if mode is Mode.FULL:
-            self._boxes = None  # anything may have moved
+        self._stale = True  # the awake objects may have moved
+        if mode is not Mode.CARRY:
             self._clear = None
         speed2 = self.speed * self.speed
         asleep = self.asleep
@@ -115,11 +119,24 @@ class RestGuard:
         return self._rim2
 
     # ------------------------------------------------------------------ geometry
-    def _object_boxes(self) -> list[tuple[int, tuple, tuple]]:
-        if self._boxes is None:
+    def _boxes(self) -> dict[int, tuple]:
+        """Every object's AABB; a sleeping object's has not changed since it fell asleep."""
+        if self._stale or len(self._box) != len(self.world.objects):
             cid = self.world.client
-            self._boxes = [(o.body, *p.getAABB(o.body, physicsClientId=cid)) for o in self.world.objects.values()]
-        return self._boxes
+            for o in self.world.objects.values():
+                if o.body not in self.asleep or o.body not in self._box:
+                    self._box[o.body] = p.getAABB(o.body, physicsClientId=cid)
+            self._stale = False
+        return self._box
+
+    def _hand_box(self, robot, held: int | None) -> tuple[list[float], list[float]]:
+        """The AABB around the robot's links that may touch objects, and what it holds."""
+        cid = self.world.client
+        robot.sync()
+        boxes = [p.getAABB(robot.arm, link, physicsClientId=cid) for link in robot.touch_links]
+        if held is not None:
+            boxes.append(p.getAABB(held, physicsClientId=cid))
+        return ([min(b[0][k] for b in boxes) for k in range(3)], [max(b[1][k] for b in boxes) for k in range(3)])
 
     def _near(self, robot, held: int | None) -> bool:
         """Whether the robot's hand or its load comes within the margin of another object's box.
@@ -130,15 +147,9 @@ class RestGuard:
             return False
         if self._clear is not None and self._clear[0] == held and robot.travel - self._clear[1] < self._clear[2]:
             return False
-        cid = self.world.client
-        robot.sync()
-        boxes = [p.getAABB(robot.arm, link, physicsClientId=cid) for link in robot.touch_links]
-        if held is not None:
-            boxes.append(p.getAABB(held, physicsClientId=cid))
-        lo = [min(b[0][k] for b in boxes) for k in range(3)]
-        hi = [max(b[1][k] for b in boxes) for k in range(3)]
+        lo, hi = self._hand_box(robot, held)
         gap = float("inf")  # the least separation of the boxes along some axis: a lower bound of their distance
-        for body, olo, ohi in self._object_boxes():
+        for body, (olo, ohi) in self._boxes().items():
             if body != held:
                 gap = min(gap, max(olo[0] - hi[0], lo[0] - ohi[0], olo[1] - hi[1], lo[1] - ohi[1],
                                    olo[2] - hi[2], lo[2] - ohi[2]))
@@ -148,21 +159,45 @@ class RestGuard:
         self._clear = (held, robot.travel, gap - self.margin)
         return False
 
+    def _awake(self, robot, held: int | None) -> set[int]:
+        """The objects to simulate: every one not at rest, the load, and every object within the
+        margin of the hand or of another awake object (a chain of touching boxes: a tower, a
+        pallet and what is in it wake together)."""
+        boxes = self._boxes()
+        awake = {b for b in boxes if b not in self.resting}
+        queue = [boxes[b] for b in awake]
+        if held is not None:
+            awake.add(held)
+        if robot is not None:
+            queue.append(self._hand_box(robot, held))
+        m = self.margin
+        others = [b for b in boxes if b not in awake]
+        while queue and others:
+            lo, hi = queue.pop()
+            keep = []
+            for b in others:
+                olo, ohi = boxes[b]
+                if (olo[0] <= hi[0] + m and ohi[0] >= lo[0] - m and olo[1] <= hi[1] + m and ohi[1] >= lo[1] - m
+                        and olo[2] <= hi[2] + m and ohi[2] >= lo[2] - m):
+                    awake.add(b)
+                    queue.append(boxes[b])
+                else:
+                    keep.append(b)
+            others = keep
+        return awake
+
     # ------------------------------------------------------------------ sleeping objects
-    def _sleep(self, held: int) -> None:
+    def _sleep_all_but(self, awake: set[int] | None) -> None:
+        """Put every object not in ``awake`` to sleep and wake those in it (None: wake all)."""
         cid = self.world.client
         for o in self.world.objects.values():
             b = o.body
-            if b != held and b not in self.asleep:
+            if awake is None or b in awake:
+                if b in self.asleep:
+                    p.changeDynamics(b, -1, activationState=p.ACTIVATION_STATE_WAKE_UP
+                                     | p.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=cid)
+                    self.asleep.discard(b)
+            elif b not in self.asleep:
                 p.changeDynamics(b, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING | p.ACTIVATION_STATE_SLEEP,
                                  physicsClientId=cid)
                 self.asleep.add(b)
-
-    def _wake(self) -> None:
-        if not self.asleep:
-            return
-        cid = self.world.client
-        for b in self.asleep:
-            p.changeDynamics(b, -1, activationState=p.ACTIVATION_STATE_WAKE_UP | p.ACTIVATION_STATE_DISABLE_SLEEPING,
-                             physicsClientId=cid)
-        self.asleep.clear()

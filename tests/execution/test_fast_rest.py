@@ -44,7 +44,7 @@ def test_execution_logs_the_same_looks_and_verdicts(which, request):
     fast, counts, truth_f = _execute(scenario, steps, concepts, SimParams())
     ref, ref_counts, truth_r = _execute(scenario, steps, concepts, SimParams(fast_rest=False))
     # the fast path really rested (skipped steps, and carried over sleeping objects); the reference never
-    assert counts.get(Mode.SKIP, 0) > 0 and counts.get(Mode.CARRY, 0) > 0 and counts.get(Mode.FULL, 0) > 0
+    assert counts.get(Mode.SKIP, 0) > 0 and counts.get(Mode.CARRY, 0) > 0 and counts.get(Mode.PART, 0) > 0
     assert set(ref_counts) == {Mode.FULL}
     assert sum(counts.values()) == pytest.approx(sum(ref_counts.values()), abs=LATE * SimParams().physics_hz)
 

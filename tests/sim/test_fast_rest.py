@@ -9,10 +9,12 @@ Why positions agree only within a tolerance: under full physics an object restin
 not quite still, it creeps at about 0.014 mm/s (pybullet's contact drift, measured on the paper
 scenes); the fast path holds it where it came to rest. After the ~100 s of experiment 2's
 demonstrations that is under 2 mm. A released object rocks for a while before it counts as at
-rest (speed < ``settle_speed``, 5 mm/s); from states that differ by micrometres, that moment
-differs by up to half a second (a cylinder rocking on its rim), so ``t_rest`` and the end of a
-demonstration (a fixed rest after its last ``t_rest``) differ by as much, and the recording
-by as many frames; every frame is still taken on the same ``1/fps`` grid.
+rest (speed < ``settle_speed``, 5 mm/s), and that moment is chaotic: the reference against
+itself, with the demonstrator's placements moved by 0.1 micrometre (``placement_jitter``
+0.002 -> 0.0020001 m), put experiment 2's ``t_rest`` up to 1.13 s apart (a cylinder rocking on
+its rim in the pallet). So ``t_rest``, and the end of a demonstration (a fixed rest after its
+last ``t_rest``), may differ by as much, and the recording by as many frames; every frame is
+still taken on the same ``1/fps`` grid.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from knoxel.sim import SimParams, observe, simulate_demonstrations
 
 CREEP = 0.00002  # m/s: a bound of the reference's resting creep (0.014 mm/s measured)
 SETTLE = 0.003  # m: how far apart a rocking object's two settlings may come to rest
-REST_TIME = 0.6  # s: how far apart the moments a rocking object counts as at rest may lie
+REST_TIME = 1.5  # s: how far apart the moments a rocking object counts as at rest may lie (1.13 s seen)
 STEP_FIELDS = ["demo", "step", "action", "source_id", "target_id", "succeeded", "held_at_end", "attempts"]
 
 
