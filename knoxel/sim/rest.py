@@ -129,17 +129,21 @@ class RestGuard:
             self._stale = False
         return self._box
 
-    def _hand_box(self, robot, held: int | None) -> tuple[list[float], list[float]]:
-        """The AABB around the robot's links that may touch objects, and what it holds."""
+    def _robot_boxes(self, robot, held: int | None) -> list[tuple]:
+        """AABBs of the robot: one around the links that grasp and what they hold, one per other
+        link and the base (they touch nothing by their collision groups, but a grasped-then-placed
+        object's collision pairs with them are enabled again)."""
         cid = self.world.client
         robot.sync()
         boxes = [p.getAABB(robot.arm, link, physicsClientId=cid) for link in robot.touch_links]
         if held is not None:
             boxes.append(p.getAABB(held, physicsClientId=cid))
-        return ([min(b[0][k] for b in boxes) for k in range(3)], [max(b[1][k] for b in boxes) for k in range(3)])
+        hand = ([min(b[0][k] for b in boxes) for k in range(3)], [max(b[1][k] for b in boxes) for k in range(3)])
+        rest = [p.getAABB(robot.arm, link, physicsClientId=cid) for link in robot.other_links]
+        return [hand, p.getAABB(robot.base_body, physicsClientId=cid), *rest]
 
     def _near(self, robot, held: int | None) -> bool:
-        """Whether the robot's hand or its load comes within the margin of another object's box.
+        """Whether the robot (its hand, its load, any link, its base) comes within the margin of another object's box.
 
         The boxes are measured again only once the hand may have moved (``Robot.travel``, a bound
         on its path) by the slack they had beyond the margin when last measured."""
@@ -147,12 +151,13 @@ class RestGuard:
             return False
         if self._clear is not None and self._clear[0] == held and robot.travel - self._clear[1] < self._clear[2]:
             return False
-        lo, hi = self._hand_box(robot, held)
-        gap = float("inf")  # the least separation of the boxes along some axis: a lower bound of their distance
+        gap = float("inf")  # the least separation of two boxes along some axis: a lower bound of their distance
+        robot_boxes = self._robot_boxes(robot, held)
         for body, (olo, ohi) in self._boxes().items():
             if body != held:
-                gap = min(gap, max(olo[0] - hi[0], lo[0] - ohi[0], olo[1] - hi[1], lo[1] - ohi[1],
-                                   olo[2] - hi[2], lo[2] - ohi[2]))
+                for lo, hi in robot_boxes:
+                    gap = min(gap, max(olo[0] - hi[0], lo[0] - ohi[0], olo[1] - hi[1], lo[1] - ohi[1],
+                                       olo[2] - hi[2], lo[2] - ohi[2]))
         if gap < self.margin:
             self._clear = None
             return True
@@ -169,7 +174,7 @@ class RestGuard:
         if held is not None:
             awake.add(held)
         if robot is not None:
-            queue.append(self._hand_box(robot, held))
+            queue += self._robot_boxes(robot, held)
         m = self.margin
         others = [b for b in boxes if b not in awake]
         while queue and others:

@@ -85,8 +85,9 @@ class Robot(Arm, BaseMotion):
         mask = GROUP_OBJECT if pr.robot_hits_objects else 0
         p.setCollisionFilterGroupMask(self.base_body, -1, GROUP_ROBOT, 0, physicsClientId=cid)
         # the links that may touch an object (``knoxel.sim.rest`` keeps them clear of resting ones)
-        self.touch_links = [link for link in range(6, self.n_links)
-                            if p.getCollisionShapeData(self.arm, link, physicsClientId=cid)]
+        shaped = [link for link in range(self.n_links) if p.getCollisionShapeData(self.arm, link, physicsClientId=cid)]
+        self.touch_links = [link for link in shaped if link >= 6]
+        self.other_links = [link for link in shaped if link < 6]
         self.travel = 0.0  # bound on the path of any point of the hand and its load so far (m)
         for link in range(-1, self.n_links):
             # the upper arm stays high above the desks; only the wrist, hand and fingers may touch objects
