@@ -207,7 +207,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[list[str]] = []
-    targets: list[list[str]] = []  # issue 13: [figure, measured, target, met]
+    targets: list[list[str]] = []  # issue 13's figures beside their targets: [figure, measured, target, met]
     if not args.skip_runs:
         root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
         rows += pipeline_rows(root)
@@ -224,9 +224,8 @@ def main(argv=None) -> None:
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)
-    if targets:
-        print("\nissue 13 targets:\n")
-        print_table(["figure", "measured", "target", "met"], targets)
+    print("\nissue 13 targets:\n")
+    print_table(["figure", "measured", "target", "met"], targets)
     if args.manipulation_seeds > 0:
         print("  manipulation ...", file=sys.stderr, flush=True)
         results = bench_manipulation.run(args.manipulation_seeds, jobs=args.manipulation_jobs)

@@ -1,5 +1,7 @@
 """Import pybullet without its "pybullet build time" banner, which its C code prints to stderr.
 
+The simulator's modules take pybullet from here (``from knoxel.sim._quiet import pybullet as p``).
+
 The banner would otherwise precede every one-line error message of the CLI.
 """
 
@@ -20,3 +22,7 @@ def import_pybullet_quietly() -> None:
         os.dup2(saved, 2)
         os.close(saved)
         os.close(devnull)
+
+
+import_pybullet_quietly()
+import pybullet  # noqa: E402  (already loaded, silently: modules import pybullet from here)

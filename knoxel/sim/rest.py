@@ -28,7 +28,7 @@ from __future__ import annotations
 import enum
 from collections import Counter
 
-import pybullet as p
+from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner would precede the CLI's one-line errors
 
 
 class Mode(enum.Enum):
