@@ -20,12 +20,12 @@ class SimParams(BaseModel):
     physics_hz: float = Field(240.0, gt=0, description="physics steps per simulated second")
     solver_iterations: int = Field(40, ge=1, description="constraint solver iterations per physics step")
     fast_rest: bool = Field(
-        True, description="skip the contact solving of objects at rest and clear of the robot's hand and load "
-        "(knoxel.sim.rest); False: the reference, every step at full physics")
+        True, description="skip the contact solving of objects at rest and clear of the robot and of anything "
+        "moving (knoxel.sim.rest); False: the reference, every step at full physics")
     rest_speed: float = Field(0.001, gt=0, description="below this speed (and rim spin speed) an object may rest unsimulated (m/s)")
     rest_after: float = Field(0.25, gt=0, description="an object rests unsimulated only after this long below rest_speed (s)")
-    rest_margin: float = Field(0.05, gt=0, description="gap between the hand's (and its load's) box and an object's box "
-                               "below which every body is simulated (m)")
+    rest_margin: float = Field(0.05, gt=0, description="a resting object whose box comes this close to the robot's "
+                               "(hand and load, links, base) or to a simulated object's box is simulated (m)")
     gravity: float = Field(9.81, gt=0, description="gravity magnitude (m/s^2), pointing down -z")
     friction: float = Field(0.7, ge=0, description="lateral friction of objects, desks and gripper")
     object_density: float = Field(600.0, gt=0, description="density of cubes, cylinders and prisms (kg/m^3)")
