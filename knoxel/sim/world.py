@@ -18,6 +18,7 @@ import pybullet_data
 
 from knoxel.scenario import Desk, SceneObject
 from knoxel.sim.params import SimParams
+from knoxel.sim.rest import Mode, RestGuard
 
 # collision groups: desks/floor, objects, robot
 GROUP_STATIC, GROUP_OBJECT, GROUP_ROBOT = 1, 2, 4
@@ -156,6 +157,7 @@ class World:
         self._by_body: dict[int, str] = {}
         self._recording: _Recording | None = None
         self.robot = None  # set by knoxel.sim.robot.Robot
+        self.rest = RestGuard(self)
         cid = self.client
         pr = self.params
         p.setTimeStep(1.0 / pr.physics_hz, physicsClientId=cid)
@@ -285,9 +287,18 @@ class World:
         return 1.0 / self.params.physics_hz
 
     def step(self, n: int = 1) -> None:
-        """Advance the physics by ``n`` steps, sampling poses for an active recording."""
+        """Advance the physics by ``n`` steps, sampling poses for an active recording.
+
+        A step where every object rests clear of the robot solves no contact of theirs
+        (``knoxel.sim.rest``); the clock and the recording advance the same. A body moved
+        from outside the physics needs ``self.rest.forget()`` (``settle`` does it)."""
         for _ in range(n):
-            p.stepSimulation(physicsClientId=self.client)
+            mode = self.rest.mode()
+            if mode is not Mode.SKIP:
+                if self.robot is not None:
+                    self.robot.sync()
+                p.stepSimulation(physicsClientId=self.client)
+            self.rest.after_step(mode)
             self.steps += 1
             self.time = self.steps * self.dt
             rec = self._recording
@@ -298,7 +309,11 @@ class World:
         self.step(max(0, int(round(seconds * self.params.physics_hz))))
 
     def settle(self, max_time: float = 5.0, still_for: float = 0.2, ids: Iterable[str] | None = None) -> bool:
-        """Step until the objects (all, or ``ids``) have been at rest for ``still_for`` s."""
+        """Step until the objects (all, or ``ids``) have been at rest for ``still_for`` s.
+
+        Every object is simulated from the start (``RestGuard.forget``): a settle follows
+        objects put in place from outside the physics."""
+        self.rest.forget()
         ids = list(ids) if ids is not None else list(self.objects)
         need = max(1, int(still_for * self.params.physics_hz))
         still, t_end = 0, self.time + max_time
@@ -480,6 +495,8 @@ class World:
     def render_desk(self, desk_id: str) -> tuple[np.ndarray, np.ndarray]:
         """RGB image (h, w, 3) uint8 and segmentation mask (h, w) of the desk camera."""
         pr, d = self.params, self.desks[desk_id]
+        if self.robot is not None:
+            self.robot.sync()  # the camera sees the robot where it is
         eye = [d.xy[0], d.xy[1] - pr.camera_back, self.desk_top + pr.camera_up]
         target = [d.xy[0], d.xy[1] + 0.05, self.desk_top]
         view = p.computeViewMatrix(eye, target, [0, 0, 1], physicsClientId=self.client)
