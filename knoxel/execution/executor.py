@@ -282,7 +282,8 @@ class _Executor:
             if not (scene.object_id == o).any():
                 return None
             desk = str(scene.loc[scene.object_id == o, "desk"].iloc[0])
-            return b.pick(o, targets.centre(scene, o), self.clear_top(desk, o), then=then)
+            return b.pick(o, targets.centre(scene, o), self.clear_top(desk, o),
+                          targets.neighbours(scene, desk, exclude=(o,)), then=then)
         if action in ("place-on", "place-in") and not (scene.object_id == args[1]).any():
             return None
         if action == "place-on":

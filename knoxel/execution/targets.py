@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from knoxel.sim.grasp import Obstacle
 from knoxel.sim.world import pallet_layout
 
 
@@ -38,6 +39,14 @@ def clear_top(scene: pd.DataFrame, desk: str, desk_top: float, exclude: tuple[st
     rows = scene[(scene.desk == desk) & ~scene.object_id.isin(exclude)]
     tops = (rows.z + rows.size_z / 2).to_numpy(float)
     return float(max(desk_top, tops.max())) if len(tops) else float(desk_top)
+
+
+def neighbours(scene: pd.DataFrame, desk: str, exclude: tuple[str, ...] = ()) -> list[Obstacle]:
+    """What the camera sees standing on ``desk``: centre, top, and a radius holding the footprint
+    whatever the (unperceived) yaw, half the horizontal diagonal."""
+    rows = scene[(scene.desk == desk) & ~scene.object_id.isin(exclude)]
+    return [Obstacle(float(r.x), float(r.y), float(r.z + r.size_z / 2), float(np.hypot(r.size_x, r.size_y) / 2))
+            for r in rows.itertuples(index=False)]
 
 
 def pallet_slot(scene: pd.DataFrame, pallet: str, wall: float, exclude: tuple[str, ...] = ()) -> tuple[np.ndarray, float] | None:

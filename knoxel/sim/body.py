@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from knoxel.scenario import Desk
+from knoxel.sim.grasp import Obstacle
 from knoxel.sim.reproduction import perceive_scene
 from knoxel.sim.robot import Robot
 from knoxel.sim.world import World
@@ -82,9 +83,11 @@ class Body:
     def park(self) -> Act:
         return _act(self.__robot.park())
 
-    def pick(self, obj: str, at: Sequence[float], clear_top: float, then: Sequence[float] | None = None) -> Act:
-        """Grasp ``obj`` perceived centred at ``at`` (xyz); ``then``: the xy it goes to next."""
-        return _act(self.__robot.pick(obj, then=then, at=at, clear_top=clear_top))
+    def pick(self, obj: str, at: Sequence[float], clear_top: float, neighbours: Sequence[Obstacle],
+             then: Sequence[float] | None = None) -> Act:
+        """Grasp ``obj`` perceived centred at ``at`` (xyz), beside the perceived ``neighbours``;
+        ``then``: the xy it goes to next."""
+        return _act(self.__robot.pick(obj, then=then, at=at, clear_top=clear_top, neighbours=neighbours))
 
     def place_on(self, obj: str, target: str, support_xy: Sequence[float], support_top: float, clear_top: float,
                  drop_at_fraction: float | None = None) -> Act:

@@ -51,6 +51,7 @@ class SimParams(BaseModel):
     min_joint_time: float = Field(0.2, gt=0, description="shortest duration of a joint-space move or base drive (s)")
     grasp_below_top: float = Field(0.02, ge=0, description="how far below an object's top the fingers close (m)")
     grasp_descent_factor: float = Field(0.5, gt=0, le=1, description="hand speed of the final grasp descent over approach_speed")
+    hand_margin: float = Field(0.01, ge=0, description="least gap kept between the hand and a neighbour taller than its underside at a grasp; closer, a cube or cylinder is gripped turned a quarter when that leaves more room (m)")
     finger_play: float = Field(0.015, ge=0, description="extra opening of each finger over the object's half width on approach (m)")
     finger_squeeze: float = Field(0.001, ge=0, description="each finger closes this far inside the object's half width (m)")
     grasp_force: float = Field(60.0, gt=0, description="strongest force the grasp holds before it slips (N)")

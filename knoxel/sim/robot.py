@@ -21,6 +21,7 @@ import numpy as np
 from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner would precede the CLI's one-line errors
 
 from knoxel.sim.arm import FINGER_OPEN, HOME, IK_JOINTS, TUCK, Arm, _Held, _Settle
+from knoxel.sim.grasp import HAND_BOTTOM_ABOVE_TCP, Obstacle, choose_hand_yaw
 from knoxel.sim.base import BaseMotion, BasePose, _wrap
 from knoxel.sim.world import GROUP_OBJECT, GROUP_ROBOT, World
 
@@ -122,16 +123,16 @@ class Robot(Arm, BaseMotion):
         return self.drive_to(self.desk)
 
     def pick(self, obj: str, then: Sequence[float] | str | None = None, at: Sequence[float] | None = None,
-             clear_top: float | None = None) -> SkillResult:
+             clear_top: float | None = None, neighbours: Sequence[Obstacle] | None = None) -> SkillResult:
         """Grasp ``obj`` from above and lift it clear of everything on its desk.
 
         ``then`` (a world xy, or an object id) is where the object will go next: the robot
         prefers a working pose that reaches both, so that it need not drive while carrying.
         ``at`` (world xyz) is where the robot believes the object's centre is, and
-        ``clear_top`` (world z) the highest top on its desk, as its camera perceives them; the
-        hand then goes there, square to the desk (the camera gives no yaw), and the later
-        ``place_*`` keep steering by that belief. Without them the robot aims by the
-        simulator's truth (the demonstrating robot).
+        ``clear_top`` (world z) the highest top on its desk, and ``neighbours`` what stands on
+        that desk, as its camera perceives them; the hand then goes there, square to the desk
+        (the camera gives no yaw), and the later ``place_*`` keep steering by that belief.
+        Without them the robot aims by the simulator's truth (the demonstrating robot).
         """
         w, pr = self.world, self.params
         t0 = w.time
@@ -151,9 +152,12 @@ class Robot(Arm, BaseMotion):
         # hand yaw: the object's face direction nearest to the arm's heading (believed: square to the desk)
         yaw = 0.0 if believed else w.pose(obj).yaw
         k = round(_wrap(self.base.yaw - yaw) / (math.pi / 2))
-        self._hand_yaw = _wrap(yaw + k * math.pi / 2)
         width = min(o.extent[0], o.extent[1])
         grasp_dz = max(0.0, o.half_height - pr.grasp_below_top)
+        if neighbours is None:
+            neighbours = self._neighbours(desk, exclude=obj)
+        self._hand_yaw = choose_hand_yaw(_wrap(yaw + k * math.pi / 2), abs(o.extent[0] - o.extent[1]) < 1e-3, c[:2],
+                                         c[2] + grasp_dz + HAND_BOTTOM_ABOVE_TCP, neighbours, pr.hand_margin)
         top = clear_top if clear_top is not None else self._clear_top(desk, exclude=obj)
         z_carry = max(top + pr.clearance + o.half_height, c[2] + pr.lift_min)
         above = np.array([c[0], c[1], z_carry + grasp_dz])
@@ -303,6 +307,15 @@ class Robot(Arm, BaseMotion):
         note = "dropped mid-carry" if dropped else ("" if ok else "effect does not hold")
         return SkillResult(bool(ok), action, obj, target, t_start=t0, t_end=w.time, t_release=t_release,
                            t_rest=t_rest, dropped=dropped, note=note)
+
+    def _neighbours(self, desk: str, exclude: str | None) -> list[Obstacle]:
+        """What stands on ``desk`` by the simulator's truth (the demonstrator's view)."""
+        out = []
+        for i, o in self.world.objects.items():
+            if i != exclude and self.world.object_desk(i) == desk:
+                ps = self.world.pose(i)
+                out.append(Obstacle(ps.x, ps.y, self.world.top_of(i), math.hypot(o.extent[0], o.extent[1]) / 2))
+        return out
 
     def _clear_top(self, desk: str, exclude: str | None) -> float:
         """The highest top of any object on ``desk`` (world z)."""

@@ -42,7 +42,8 @@ def test_skills_go_where_the_camera_says_not_where_things_are(exp1):
         scene = perceive_scene(world, 0.0, seed=1, n_frames=2)
         src, tgt = "yellow_prism_r", "red_prism_r"
         top = targets.clear_top(scene, "desk2", body.desk_top, exclude=(src,))
-        act = body.pick(src, targets.centre(scene, src), top, then=targets.centre(scene, tgt)[:2])
+        act = body.pick(src, targets.centre(scene, src), top, targets.neighbours(scene, "desk2", (src,)),
+                        then=targets.centre(scene, tgt)[:2])
         assert act.started and body.holding == src
         shift = np.array([0.015, 0.0])
         aim = targets.centre(scene, tgt)[:2] + shift
@@ -67,7 +68,8 @@ def test_a_pallet_slot_is_chosen_from_the_perceived_contents(exp2):
                 break
             desk = str(scene.set_index("object_id").loc[obj, "desk"])
             top = targets.clear_top(scene, desk, body.desk_top, exclude=(obj,))
-            assert body.pick(obj, targets.centre(scene, obj), top, then=slot[0]).started
+            assert body.pick(obj, targets.centre(scene, obj), top, targets.neighbours(scene, desk, (obj,)),
+                             then=slot[0]).started
             pdesk = str(scene.set_index("object_id").loc[pallet, "desk"])
             assert body.place_in(obj, pallet, slot[0], slot[1],
                                  targets.clear_top(scene, pdesk, body.desk_top, exclude=(obj,))).started
@@ -105,3 +107,32 @@ def test_the_learning_robot_sees_a_pallet_of_any_capacity_fill_and_then_full(cap
     scene = pd.DataFrame(rows)
     scene[["x", "y", "z"]] += rng.normal(0, 0.003, (len(rows), 3))
     assert targets.pallet_slot(scene, "p", wall) is None
+
+
+@pytest.mark.parametrize("side", [(0.10, 0.0), (0.0, 0.10)])
+def test_a_grasp_beside_a_tower_keeps_the_hand_clear_of_it(side):
+    """A cube 10 cm from a two-cube tower, once along each desk axis: the Panda hand is 21 cm long
+    along its fingers, so gripped with the fingers towards the tower its end would hit the tower's
+    top. The learning robot, by what it perceives, grips the cube turned the other way: the tower's
+    top cube does not move (pybullet's own base positions)."""
+    from knoxel.scenario import Desk, SceneObject
+    import pybullet as p
+
+    with World([Desk(id="d1", xy=[0.0, 0.0])], seed=3) as w:
+        w.add_object(SceneObject(id="c", shape="cube", size=0.05, rgb=[0.8, 0.1, 0.1], xy=[0.0, 0.0]), "d1")
+        for k, oid in enumerate(("t0", "t1")):
+            w.add_object(SceneObject(id=oid, shape="cube", size=0.05, rgb=[0.1, 0.2, 0.8], xy=[side[0], side[1]]), "d1")
+        top = w.objects["t1"].body
+        p.resetBasePositionAndOrientation(top, [side[0], side[1], w.desk_top + 0.075 + 0.001], [0, 0, 0, 1],
+                                          physicsClientId=w.client)
+        robot = Robot(w, "d1", jitter=0.0)
+        w.settle(max_time=1.0)
+        before = np.array(p.getBasePositionAndOrientation(top, physicsClientId=w.client)[0])
+        assert before[2] > w.desk_top + 0.07  # the tower stands before the grasp
+        body = Body(w, robot)
+        scene = perceive_scene(w, 0.0, seed=1, n_frames=2)
+        act = body.pick("c", targets.centre(scene, "c"), targets.clear_top(scene, "d1", body.desk_top, ("c",)),
+                        targets.neighbours(scene, "d1", ("c",)))
+        assert act.started and body.holding == "c"
+        after = np.array(p.getBasePositionAndOrientation(top, physicsClientId=w.client)[0])
+        assert np.linalg.norm(after - before) < 0.003, after - before
