@@ -75,7 +75,8 @@ def run(count: int, seed: int, families: str | None, data: Path, echo: bool = Tr
         gen += ["--families", families]
     subprocess.run(gen, check=True, capture_output=not echo)
     t0 = time.perf_counter()
-    sweep = subprocess.run([KNOXEL, "sweep", str(suite), "--seeds", "1", "--data", str(data / "runs")],
+    # --min-pass 0: a failed scenario is what this benchmark counts, not a reason to stop before the table
+    sweep = subprocess.run([KNOXEL, "sweep", str(suite), "--seeds", "1", "--data", str(data / "runs"), "--min-pass", "0"],
                            capture_output=True, text=True)
     seconds = time.perf_counter() - t0
     if sweep.returncode != 0:
