@@ -10,6 +10,9 @@ $(BIN)/knoxel: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
+	@# Prefect creates and migrates its database on a server's first start (~8 s): do it here, so
+	@# the first `knoxel` command after set-up does not pay for it. Nothing is left running.
+	$(BIN)/knoxel server start >/dev/null && $(BIN)/knoxel server stop >/dev/null
 	@touch $@
 
 setup: $(BIN)/knoxel
