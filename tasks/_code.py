@@ -166,7 +166,7 @@ def _hash(closure: dict[str, Path]) -> str:
 
 def _stats(closure: dict[str, Path]) -> dict[str, list[int]] | None:
     try:
-        return {str(p): [p.stat().st_mtime_ns, p.stat().st_size] for p in closure.values()}
+        return {str(p): [(st := p.stat()).st_mtime_ns, st.st_size] for p in closure.values()}
     except OSError:
         return None
 

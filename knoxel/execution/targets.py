@@ -45,8 +45,7 @@ def neighbours(scene: pd.DataFrame, desk: str, exclude: tuple[str, ...] = ()) ->
     """What the camera sees standing on ``desk``: centre, top, and a radius holding the footprint
     whatever the (unperceived) yaw, half the horizontal diagonal."""
     rows = scene[(scene.desk == desk) & ~scene.object_id.isin(exclude)]
-    return [Obstacle(float(r.x), float(r.y), float(r.z + r.size_z / 2), float(np.hypot(r.size_x, r.size_y) / 2))
-            for r in rows.itertuples(index=False)]
+    return [Obstacle.around(r.x, r.y, r.z + r.size_z / 2, r.size_x, r.size_y) for r in rows.itertuples(index=False)]
 
 
 def pallet_slot(scene: pd.DataFrame, pallet: str, wall: float, exclude: tuple[str, ...] = ()) -> tuple[np.ndarray, float] | None:

@@ -31,15 +31,14 @@ an upper estimate. It is a pure function of the task: no grounder runs before th
 
 from __future__ import annotations
 
-from knoxel.planning.domain import BREAKING_ACTION, FORMING_ACTION, relevant_actions
+from knoxel.planning.domain import BREAKING_ACTION, FORMING_ACTION
 from knoxel.planning.task import PlanningTask
 
 
 def ground_actions(task: PlanningTask, concepts: list[int] | None = None) -> int:
     """The number of ground actions of the task's pruned counting form (see the module doc)."""
     state = task.state
-    goals = [g for g in task.goals if concepts is None or g.concept_id in concepts]
-    kept = set(relevant_actions(task.model, {g.relation for g in goals}, {r for r, _, _ in state.relations}))
+    kept = set(task.kept_actions(task.model, concepts))
     desks = len(state.desks)
     blocks = sum(1 for t in state.things if t.kind == "block")
     pallet_steps = sum(t.capacity for t in state.things if t.kind == "pallet")

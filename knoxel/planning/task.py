@@ -38,6 +38,15 @@ class PlanningTask:
     def concept_ids(self) -> list[int]:
         return [g.concept_id for g in self.goals]
 
+    def goals_of(self, concepts: list[int] | None = None) -> list:
+        """The goals of ``concepts`` (all when None)."""
+        return [g for g in self.goals if concepts is None or g.concept_id in concepts]
+
+    def kept_actions(self, model, concepts: list[int] | None = None):
+        """The actions of ``model`` that the goals of ``concepts`` can need (``domain.relevant_actions``)."""
+        return relevant_actions(model, {g.relation for g in self.goals_of(concepts)},
+                                {r for r, _, _ in self.state.relations})
+
     def variant(self, numeric: bool, ground: bool, concepts: Sequence[int] | None = None,
                 prune: bool = True) -> tuple[ups.Problem, ProblemObjects]:
         """The problem in the given model form and goal form, for a subset of the concepts.
@@ -47,10 +56,8 @@ class PlanningTask:
         search space with the same optimal cost.
         """
         model = self.model if numeric else build_model(self.params.costs, numeric=False)
-        goals = [g for g in self.goals if concepts is None or g.concept_id in concepts]
-        actions = None
-        if prune:
-            actions = relevant_actions(model, {g.relation for g in goals}, {r for r, _, _ in self.state.relations})
+        goals = self.goals_of(concepts)
+        actions = self.kept_actions(model, concepts) if prune else None
         problem, po = make_problem(model, self.state, self.constants, self.problem.name, actions)
         for g in goals:
             problem.add_goal(grounded(g, po, self.state) if ground else quantified(g, po))

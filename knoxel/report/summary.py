@@ -84,6 +84,7 @@ class RunSummary:
     problems: dict[str, str] = field(default_factory=dict)  # artifact -> why it could not be read
     store: Store | None = field(default=None, repr=False)
     _execution: list[dict[str, Any]] | None = field(default=None, repr=False)
+    _facts_key: str | None = field(default=None, repr=False)  # its refs never change: computed once
 
     # -- building ---------------------------------------------------------------------
     @classmethod
@@ -98,8 +99,7 @@ class RunSummary:
         s = cls(scenario=scenario or (Path(scenario_path).stem if scenario_path else "run"),
                 scenario_path=scenario_path, data_dir=store.root, refs=refs, stages=_stages(stages or []),
                 store=store)
-        key = s.facts_key()
-        kept = next((f for f in earlier if f and f.get("key") == key), None)
+        kept = next((f for f in earlier if f and f.get("key") == s.facts_key()), None)
         if kept is None:
             s._gather()
         else:
@@ -122,11 +122,14 @@ class RunSummary:
     def facts_key(self) -> str:
         """What the facts are a function of: the versions of ``FACT_ARTIFACTS`` this run has and
         the code version of this module (``tasks._code``), so a changed extraction is not reused."""
+        if self._facts_key is not None:
+            return self._facts_key
         from knoxel.tasks._code import code_version
 
         versions = {n: self.refs[n].version for n in FACT_ARTIFACTS if n in self.refs}
         blob = json.dumps({"versions": versions, "code": code_version(__name__)}, sort_keys=True)
-        return hashlib.sha256(blob.encode()).hexdigest()[:32]
+        self._facts_key = hashlib.sha256(blob.encode()).hexdigest()[:32]
+        return self._facts_key
 
     def facts(self) -> dict[str, Any] | None:
         """The facts for a run record (JSON); None when an artifact could not be read, so that

@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner would precede the CLI's one-line errors
 
-from knoxel.sim.base import MIN_JERK_PEAK, BasePose, _min_jerk, _wrap
+from knoxel.sim.base import MIN_JERK_PEAK, BasePose, _min_jerk, _turn_xy, _wrap
 
 ARM = [0, 1, 2, 3, 4, 5, 6]
 FINGERS = [9, 10]
@@ -208,10 +208,7 @@ class Arm:
                 break
         if turn != 0.0 and self._grasp_offset is not None:
             # a believed grasp offset (TCP - object centre) turns with the hand about the TCP
-            d = self._hand_yaw - yaw0
-            c, s_ = math.cos(d), math.sin(d)
-            ox, oy = self._grasp_offset[0], self._grasp_offset[1]
-            self._grasp_offset = np.array([c * ox - s_ * oy, s_ * ox + c * oy, self._grasp_offset[2]])
+            self._grasp_offset = _turn_xy(self._grasp_offset, self._hand_yaw - yaw0)
         return done
 
     def _joint_move(self, q_goal, finger: float | None = None) -> None:

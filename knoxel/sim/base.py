@@ -34,6 +34,12 @@ def _min_jerk(tau: float) -> float:
     return tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
 
 
+def _turn_xy(v, angle: float) -> np.ndarray:
+    """``v`` (xyz) with its xy turned by ``angle`` (rad) about the vertical."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]], dtype=float)
+
+
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 

@@ -32,6 +32,11 @@ class Obstacle:
     top: float
     radius: float
 
+    @classmethod
+    def around(cls, x: float, y: float, top: float, size_x: float, size_y: float) -> "Obstacle":
+        """An object of horizontal extent ``size_x`` x ``size_y`` centred at (x, y), yaw unknown."""
+        return cls(float(x), float(y), float(top), math.hypot(size_x, size_y) / 2)
+
 
 def finger_axis(hand_yaw: float) -> tuple[float, float]:
     """The world direction the fingers open along for a hand turned by ``hand_yaw`` (pointing down:

@@ -168,6 +168,8 @@ class RestGuard:
         """The objects to simulate: every one not at rest, the load, and every object within the
         margin of the hand or of another awake object (a chain of touching boxes: a tower, a
         pallet and what is in it wake together)."""
+        if not self.resting:  # every object is awake anyway: no box need be measured
+            return {o.body for o in self.world.objects.values()}
         boxes = self._boxes()
         awake = {b for b in boxes if b not in self.resting}
         queue = [boxes[b] for b in awake]

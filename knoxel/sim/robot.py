@@ -22,7 +22,7 @@ from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner
 
 from knoxel.sim.arm import FINGER_OPEN, HOME, IK_JOINTS, TUCK, Arm, _Held, _Settle
 from knoxel.sim.grasp import HAND_BOTTOM_ABOVE_TCP, Obstacle, choose_hand_yaw
-from knoxel.sim.base import BaseMotion, BasePose, _wrap
+from knoxel.sim.base import BaseMotion, BasePose, _turn_xy, _wrap
 from knoxel.sim.world import GROUP_OBJECT, GROUP_ROBOT, World
 
 __all__ = ["Robot", "SkillResult", "BasePose"]
@@ -272,8 +272,7 @@ class Robot(Arm, BaseMotion):
         top = clear_top if clear_top is not None else self._clear_top(desk, exclude=obj)
         carry_bottom = max(top + pr.clearance, self.tcp()[2] - offset[2] - o.half_height)
         z_carry = carry_bottom + o.half_height
-        c, s = math.cos(turn), math.sin(turn)  # the offset turns with the hand about the TCP
-        turned = np.array([c * offset[0] - s * offset[1], s * offset[0] + c * offset[1], offset[2]])
+        turned = _turn_xy(offset, turn)  # the offset turns with the hand about the TCP
         above = np.array([goal_xy[0], goal_xy[1], z_carry]) + turned
         dropped = False
 
@@ -319,7 +318,7 @@ class Robot(Arm, BaseMotion):
         for i, o in self.world.objects.items():
             if i != exclude and self.world.object_desk(i) == desk:
                 ps = self.world.pose(i)
-                out.append(Obstacle(ps.x, ps.y, self.world.top_of(i), math.hypot(o.extent[0], o.extent[1]) / 2))
+                out.append(Obstacle.around(ps.x, ps.y, self.world.top_of(i), o.extent[0], o.extent[1]))
         return out
 
     def _clear_top(self, desk: str, exclude: str | None) -> float:
