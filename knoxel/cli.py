@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 from typing import Any, Optional
 
@@ -55,17 +54,24 @@ def _overrides(sets: Optional[list[str]]) -> dict[str, Any]:
     return result
 
 
-def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
+def _checked(scenario: Path, sets: Optional[list[str]]):
+    """The scenario file's path, its scenario and the overrides, once both are known good (no Prefect yet)."""
     from knoxel.config import load_config
     from knoxel.resources import scenario_file
     from knoxel.scenario import load_scenario
-    from knoxel.tasks import RunSpec
 
-    scenario = scenario_file(scenario)  # a shipped scenario by name, from any working folder
-    load_scenario(scenario)  # a broken file stops here, before anything is written
+    path = scenario_file(scenario)  # a shipped scenario by name, from any working folder
+    loaded = load_scenario(path)  # a broken file stops here, before anything is written
     overrides = _overrides(sets)
     load_config(overrides)
-    return RunSpec(scenario_path=str(scenario), data_dir=str(data), overrides=overrides)
+    return path, loaded, overrides
+
+
+def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
+    path, _, overrides = _checked(scenario, sets)
+    from knoxel.tasks import RunSpec
+
+    return RunSpec(scenario_path=str(path), data_dir=str(data), overrides=overrides)
 
 
 def _connect() -> None:
@@ -244,36 +250,6 @@ def params() -> None:
     for section, name, default, desc in describe():
         t.add_row(f"{section}.{name}", repr(default), desc)
     out.print(t)
-
-
-@app.command()
-def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), data: Path = DATA,
-         set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
-    """Run each scenario end to end into DATA/<scenario name> and print a summary per scenario."""
-    from knoxel import views
-
-    failed = False
-    for scenario in scenarios:
-        try:
-            spec = _spec(scenario, data, set_)
-            target = Path(data) / spec.scenario.name
-            spec = spec.model_copy(update={"data_dir": str(target)})
-            _connect()
-            from knoxel.flows.run import run as run_flow
-
-            started = time.time()
-            trace = run_flow(spec)
-            _print_stage_table(trace, f"{scenario}  (data: {target}, {time.time() - started:.0f} s)", outputs=False)
-            views.summary(spec.store, trace, spec.scenario.reproduction.expect).print(out)
-            _check_goal(spec, trace)  # after the summary, so a scenario that missed its goal is shown, then fails
-        except (KnoxelError, Exception) as e:  # noqa: BLE001
-            failed = True
-            if debug:
-                raise
-            err.print(f"knoxel: {scenario}: {e.line() if isinstance(e, KnoxelError) else e}", markup=False,
-                      highlight=False, soft_wrap=True)  # one line per scenario, as `_fail` prints
-    if failed:
-        raise typer.Exit(1)
 
 
 from knoxel.commands import register_all  # noqa: E402

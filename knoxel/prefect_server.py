@@ -214,6 +214,26 @@ def _ensure_locked(files: Files, idle: float | None) -> Record:
     return _start(files, idle or idle_timeout())
 
 
+def start_soon(home: Path | None = None) -> None:
+    """Begin finding or starting the server in a background thread, without waiting for it.
+
+    For a command whose runs ``connect()`` from processes of their own (``knoxel demo``): the
+    server's start overlaps their start-up, and their ``connect`` waits on the lock until it is
+    up. Nothing with the user's ``PREFECT_API_URL``; a failure is left for ``connect`` to report.
+    """
+    if os.environ.get("PREFECT_API_URL"):
+        return
+    import threading
+
+    def start() -> None:
+        try:
+            ensure(home)
+        except Exception:  # noqa: BLE001 - connect() starts it again and reports why it cannot
+            pass
+
+    threading.Thread(target=start, name="knoxel-server-start", daemon=True).start()
+
+
 _held: list = []  # this process's hold on server.clients (and Prefect settings context), kept until exit
 
 
