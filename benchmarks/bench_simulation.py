@@ -14,6 +14,7 @@ with other jobs inflates less. ``--reference`` measures with ``SimParams(fast_re
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import subprocess
 import sys
@@ -99,19 +100,28 @@ def measure_execution(path: str | Path, params: SimParams) -> dict:
                 plan_length=len(plan))
 
 
-def measure_make_demo() -> float:
-    """Wall seconds of what ``make demo`` runs (``knoxel demo`` of both paper experiments) into a fresh data dir."""
+def _time_demo(*flags: str) -> float:
     data = Path(tempfile.mkdtemp(prefix="knoxel-demo-"))
     try:
         t0 = time.perf_counter()
         r = subprocess.run([str(KNOXEL), "demo", *(str(ROOT / "scenarios" / f"{n}.yaml") for n in CONCEPTS),
-                            "--data", str(data)], cwd=ROOT, capture_output=True, text=True)
+                            "--data", str(data), *flags], cwd=ROOT, capture_output=True, text=True)
         wall = time.perf_counter() - t0
     finally:
         shutil.rmtree(data, ignore_errors=True)
     if r.returncode != 0:
-        sys.exit(f"bench_simulation: knoxel demo failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
+        sys.exit(f"bench_simulation: knoxel demo {' '.join(flags)} failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
     return wall
+
+
+def measure_make_demo() -> dict:
+    """Wall seconds of what ``make demo`` runs (``knoxel demo`` of both paper experiments) into a fresh
+    data dir, as right after set-up: no background server running (``cold``, the figure issue 13 asks
+    for; the scenarios side by side, one process each), then the same one at a time (``--jobs 1``)
+    with the server up, the reference of what running them side by side saves."""
+    if not os.environ.get("PREFECT_API_URL"):  # the user's own server is theirs to keep
+        subprocess.run([str(KNOXEL), "server", "stop"], cwd=ROOT, capture_output=True)
+    return {"cold": _time_demo(), "one_at_a_time": _time_demo("--jobs", "1")}
 
 
 def measure(path: str | Path = ROOT / "scenarios" / "experiment2.yaml", params: SimParams | None = None) -> dict:
@@ -136,12 +146,14 @@ HEADERS = ["scenario", "robot", "sim s", "wall s", "x realtime", "bare wall s", 
            "by CPU time: x realtime / full / bare", "steps by kind (execution)"]
 
 
-def target_rows(ms: list[dict], make_demo: float | None = None) -> list[list[str]]:
+def target_rows(ms: list[dict], make_demo: dict | None = None) -> list[list[str]]:
     """Issue 13's figures of the robots (experiment 2) and of ``make demo``: [figure, measured, target, met]."""
     out = []
     if make_demo is not None:
-        out.append(["`make demo` (both paper experiments, fresh data dir), s wall", f"{make_demo:.1f}",
-                    f"<= {MAKE_DEMO:g}", "yes" if make_demo <= MAKE_DEMO else "no"])
+        out.append(["`make demo` (both paper experiments, fresh data dir, no server running), s wall",
+                    f"{make_demo['cold']:.1f}", f"<= {MAKE_DEMO:g}", "yes" if make_demo["cold"] <= MAKE_DEMO else "no"])
+        out.append(["  the same one scenario at a time (`--jobs 1`, server running), s wall",
+                    f"{make_demo['one_at_a_time']:.1f}", "(reference)", "-"])
     for m in ms:
         if m["execution"]["scenario"] != "experiment2":
             continue

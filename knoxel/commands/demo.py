@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import os
 import time
-from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Optional
 
@@ -116,6 +114,10 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"),
         from knoxel.prefect_server import start_soon
 
         start_soon()  # the server starts while the run specs are made and the workers start up
+        from knoxel.cli import out
+
+        out.print(f"running {len(checked)} scenarios side by side, {workers} at a time; each is reported "
+                  "when it and those before it are done", soft_wrap=True, highlight=False)
     from knoxel.tasks import RunSpec  # imports Prefect
 
     specs = [(scenario, RunSpec(scenario_path=str(path), data_dir=str(Path(data) / loaded.name), overrides=overrides))
@@ -129,8 +131,12 @@ def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"),
                     raise
                 fail(scenario, e.line() if isinstance(e, KnoxelError) else str(e))
     else:
+        from concurrent.futures import ProcessPoolExecutor
+        from multiprocessing import get_context
+
+        # spawn, not fork: this process has threads (the server's start), and a fork copies their locks
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_quiet_worker) as pool:
-            futures: list[Future] = [pool.submit(_run_in_worker, spec) for _, spec in specs]
+            futures = [pool.submit(_run_in_worker, spec) for _, spec in specs]
             for (scenario, spec), future in zip(specs, futures):
                 try:
                     result = future.result()
