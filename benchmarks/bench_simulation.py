@@ -118,10 +118,18 @@ def measure_make_demo() -> dict:
     """Wall seconds of what ``make demo`` runs (``knoxel demo`` of both paper experiments) into a fresh
     data dir, as right after set-up: no background server running (``cold``, the figure issue 13 asks
     for; the scenarios side by side, one process each), then the same one at a time (``--jobs 1``)
-    with the server up, the reference of what running them side by side saves."""
-    if not os.environ.get("PREFECT_API_URL"):  # the user's own server is theirs to keep
+    with the server up, the reference of what running them side by side saves. A server that a
+    command uses now, or the user's own (``PREFECT_API_URL``), is not stopped: ``server`` says so."""
+    from knoxel.prefect_server import in_use
+
+    if os.environ.get("PREFECT_API_URL"):
+        server = "the user's server (PREFECT_API_URL)"
+    elif in_use():
+        server = "server running: in use by another command"
+    else:
         subprocess.run([str(KNOXEL), "server", "stop"], cwd=ROOT, capture_output=True)
-    return {"cold": _time_demo(), "one_at_a_time": _time_demo("--jobs", "1")}
+        server = "no server running"
+    return {"cold": _time_demo(), "server": server, "one_at_a_time": _time_demo("--jobs", "1")}
 
 
 def measure(path: str | Path = ROOT / "scenarios" / "experiment2.yaml", params: SimParams | None = None) -> dict:
@@ -150,7 +158,7 @@ def target_rows(ms: list[dict], make_demo: dict | None = None) -> list[list[str]
     """Issue 13's figures of the robots (experiment 2) and of ``make demo``: [figure, measured, target, met]."""
     out = []
     if make_demo is not None:
-        out.append(["`make demo` (both paper experiments, fresh data dir, no server running), s wall",
+        out.append([f"`make demo` (both paper experiments, fresh data dir, {make_demo['server']}), s wall",
                     f"{make_demo['cold']:.1f}", f"<= {MAKE_DEMO:g}", "yes" if make_demo["cold"] <= MAKE_DEMO else "no"])
         out.append(["  the same one scenario at a time (`--jobs 1`, server running), s wall",
                     f"{make_demo['one_at_a_time']:.1f}", "(reference)", "-"])

@@ -30,14 +30,20 @@ SET = typer.Option(None, "--set", help="override a parameter: SECTION.NAME=VALUE
 DEBUG = typer.Option(False, "--debug", help="show tracebacks")
 
 
+def line_and_code(e: BaseException) -> tuple[str, int]:
+    """The one line a fault is reported as, and the exit code it ends a command with."""
+    if isinstance(e, KnoxelError):
+        return e.line(), e.exit_code
+    return f"{type(e).__name__}: {e}", 1
+
+
 def _fail(e: BaseException, debug: bool) -> None:
     if isinstance(e, BrokenPipeError):  # `knoxel show ... | head`: the reader has what it wanted
         sys.stderr.close()
         raise typer.Exit(0)
     if debug:
         raise e
-    code = e.exit_code if isinstance(e, KnoxelError) else 1
-    msg = e.line() if isinstance(e, KnoxelError) else f"{type(e).__name__}: {e}"
+    msg, code = line_and_code(e)
     err.print(f"knoxel: {msg}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(code)
 
@@ -54,21 +60,27 @@ def _overrides(sets: Optional[list[str]]) -> dict[str, Any]:
     return result
 
 
-def _checked(scenario: Path, sets: Optional[list[str]]):
-    """The scenario file's path, its scenario and the overrides, once both are known good (no Prefect yet)."""
+def _checked_overrides(sets: Optional[list[str]]) -> dict[str, Any]:
+    """The ``--set`` overrides, once the config they make is known good (no Prefect yet)."""
     from knoxel.config import load_config
+
+    overrides = _overrides(sets)
+    load_config(overrides)
+    return overrides
+
+
+def _checked_scenario(scenario: Path):
+    """The scenario file's path and its scenario, once it is known good (no Prefect yet)."""
     from knoxel.resources import scenario_file
     from knoxel.scenario import load_scenario
 
     path = scenario_file(scenario)  # a shipped scenario by name, from any working folder
-    loaded = load_scenario(path)  # a broken file stops here, before anything is written
-    overrides = _overrides(sets)
-    load_config(overrides)
-    return path, loaded, overrides
+    return path, load_scenario(path)  # a broken file stops here, before anything is written
 
 
 def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
-    path, _, overrides = _checked(scenario, sets)
+    path, _ = _checked_scenario(scenario)
+    overrides = _checked_overrides(sets)
     from knoxel.tasks import RunSpec
 
     return RunSpec(scenario_path=str(path), data_dir=str(data), overrides=overrides)

@@ -214,15 +214,17 @@ def _ensure_locked(files: Files, idle: float | None) -> Record:
     return _start(files, idle or idle_timeout())
 
 
-def start_soon(home: Path | None = None) -> None:
-    """Begin finding or starting the server in a background thread, without waiting for it.
+def start_soon(home: Path | None = None):
+    """Begin finding or starting the server in a background thread; the thread (None with the
+    user's ``PREFECT_API_URL``: nothing to start).
 
     For a command whose runs ``connect()`` from processes of their own (``knoxel demo``): the
     server's start overlaps their start-up, and their ``connect`` waits on the lock until it is
-    up. Nothing with the user's ``PREFECT_API_URL``; a failure is left for ``connect`` to report.
+    up. The command joins the thread before it exits, so it never leaves a server half started
+    (the next command would take it for a hung one). A failure is left for ``connect`` to report.
     """
     if os.environ.get("PREFECT_API_URL"):
-        return
+        return None
     import threading
 
     def start() -> None:
@@ -231,7 +233,24 @@ def start_soon(home: Path | None = None) -> None:
         except Exception:  # noqa: BLE001 - connect() starts it again and reports why it cannot
             pass
 
-    threading.Thread(target=start, name="knoxel-server-start", daemon=True).start()
+    thread = threading.Thread(target=start, name="knoxel-server-start", daemon=True)
+    thread.start()
+    return thread
+
+
+def in_use(home: Path | None = None) -> bool:
+    """Whether a knoxel command holds the server of ``home`` now (``server.clients``)."""
+    files = Files(home or prefect_home())
+    if not files.clients.exists():
+        return False
+    fd = os.open(files.clients, os.O_RDWR)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)  # closing drops the lock if it was taken
+    return False
 
 
 _held: list = []  # this process's hold on server.clients (and Prefect settings context), kept until exit

@@ -1,12 +1,15 @@
 """`knoxel demo`: each scenario end to end into DATA/<name>, then a summary per scenario.
 
-Scenarios are independent (each its own data dir), so with more than one they run at once,
-one process each up to ``--jobs`` (default: one per core): a flow is one Python thread, and a
-second core would otherwise sit idle while the first simulates. The summaries still print in
-the order the scenarios were given, each as soon as it and those before it are done. Every
-process shares the one background Prefect server (``knoxel.prefect_server``), so each run is
-in Prefect's UI as it is when run alone. ``--jobs 1`` (and ``--debug``, which needs the
-traceback in this process) runs them one after another here.
+Scenarios are independent (each its own data dir), so with more than one they run side by
+side, each in a process of its own, up to ``--jobs`` at a time (default: one per core): a flow
+is one Python thread, and one at a time left the second core idle. The summaries still print
+in the order the scenarios were given, each once it and those before it are done. Every
+process uses the one background Prefect server (``knoxel.prefect_server``), so each run is in
+Prefect's UI as it is when run alone. ``--jobs 1`` (and ``--debug``, which needs the
+traceback in this process) runs them one after another in this process.
+
+Every file and ``--set`` is checked first: one that is bad input is reported (exit 2) before
+anything runs, as `knoxel sweep` does.
 """
 
 from __future__ import annotations
@@ -15,16 +18,15 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 import typer
-
-from knoxel.errors import InputError, KnoxelError
 
 
 @dataclass(frozen=True)
 class Finished:
-    """What a scenario's run left for the summary: its artifact refs and how each stage ended."""
+    """What a run leaves for its summary. Not the flow's ``Trace``: that carries the spec and its
+    store across the process boundary; the summary needs only the refs and how each stage ended."""
 
     refs: dict
     results: list
@@ -33,9 +35,10 @@ class Finished:
 
 @dataclass(frozen=True)
 class Broke:
-    """A run that raised, as the one line the command prints (exceptions need not pickle)."""
+    """A run that raised, as the line and exit code the command reports (an exception need not pickle)."""
 
     line: str
+    exit_code: int = 1
 
 
 def cores() -> int:
@@ -55,18 +58,86 @@ def _run(spec) -> Finished:
     return Finished(refs=trace.refs, results=trace.results, seconds=time.time() - started)
 
 
-def _run_in_worker(spec) -> Finished | Broke:
-    """A worker process's run; a failure comes back as its line, printed in the scenario's turn."""
+def _outcome(spec) -> Finished | Broke:
+    from knoxel.cli import line_and_code
+
     try:
         return _run(spec)
-    except KnoxelError as e:
-        return Broke(e.line())
-    except Exception as e:  # noqa: BLE001 - one line for the user, as in-process
-        return Broke(str(e))
+    except Exception as e:  # noqa: BLE001 - one line for the user
+        return Broke(*line_and_code(e))
 
 
-def _quiet_worker() -> None:
+def _child(spec, conn) -> None:
+    """A worker process: one run, its outcome sent back to the command."""
     os.environ["KNOXEL_PROGRESS"] = "0"  # two processes' bars on one terminal would overwrite each other
+    try:
+        conn.send(_outcome(spec))
+    finally:
+        conn.close()
+
+
+def _died(exitcode: int | None) -> Broke:
+    import signal
+
+    if exitcode is not None and exitcode < 0:
+        how = f"was killed by {signal.Signals(-exitcode).name}"
+    else:
+        how = f"exited with code {exitcode}"
+    return Broke(f"its run's process {how} before the run ended (its artifacts so far are kept)")
+
+
+def side_by_side(specs: list, workers: int) -> Iterator[Finished | Broke]:
+    """Each spec's outcome in the order given; each run in a spawned process of its own, at most
+    ``workers`` at a time. A run whose data dir an earlier one also uses starts after that one
+    ends (so it finds its cached results instead of racing it). A process that dies is that run's
+    failure only. Closed early (the command interrupted), it ends every process it started."""
+    from multiprocessing import get_context
+    from multiprocessing.connection import wait
+
+    ctx = get_context("spawn")  # not fork: this process has threads (the server's start), and a fork copies their locks
+    waiting = list(range(len(specs)))
+    running: dict[int, tuple] = {}  # index -> (process, the end its outcome arrives on)
+    done: dict[int, Finished | Broke] = {}  # ended, not yet yielded
+    ended: set[int] = set()
+    try:
+        for turn in range(len(specs)):
+            while turn not in done:
+                for i in list(waiting):
+                    if len(running) >= workers:
+                        break
+                    if any(specs[j].data_dir == specs[i].data_dir and j not in ended for j in range(i)):
+                        continue
+                    receive, send = ctx.Pipe(duplex=False)
+                    proc = ctx.Process(target=_child, args=(specs[i], send), name=f"knoxel-demo-{i}")
+                    proc.start()
+                    send.close()  # the child's copy is the only writer: its death reads as EOF here
+                    running[i] = (proc, receive)
+                    waiting.remove(i)
+                if not running:  # cannot happen: the first run not ended is running or startable
+                    raise RuntimeError(f"knoxel demo: nothing runs, yet scenario {turn + 1} has not ended")
+                wait([c for _, c in running.values()] + [p.sentinel for p, _ in running.values()])
+                for i, (proc, receive) in list(running.items()):
+                    if not receive.poll() and proc.is_alive():
+                        continue
+                    try:
+                        done[i] = receive.recv()
+                        proc.join()
+                    except EOFError:  # it ended without sending: killed, or crashed in the interpreter
+                        proc.join()
+                        done[i] = _died(proc.exitcode)
+                    receive.close()
+                    del running[i]
+                    ended.add(i)
+            yield done.pop(turn)
+    finally:
+        for proc, _ in running.values():
+            proc.terminate()
+        for proc, receive in running.values():
+            proc.join(10)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+            receive.close()
 
 
 def _report(scenario: Path, spec, finished: Finished) -> None:
@@ -79,76 +150,77 @@ def _report(scenario: Path, spec, finished: Finished) -> None:
     _check_goal(spec, finished)  # after the summary, so a scenario that missed its goal is shown, then fails
 
 
-def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"),
-         data: Path = typer.Option(Path("data"), "--data", help="the data dir artifacts are versioned in"),
-         set_: Optional[list[str]] = typer.Option(None, "--set", help="override a parameter: SECTION.NAME=VALUE "
-                                                  "(see `knoxel params`)"),
-         jobs: Optional[int] = typer.Option(None, "--jobs", help="scenarios run at once (default: one per core)"),
-         debug: bool = typer.Option(False, "--debug", help="show tracebacks (runs one scenario at a time)")) -> None:
-    """Run each scenario end to end into DATA/<scenario name> and print a summary per scenario."""
-    from knoxel.cli import _checked, _fail, err
+def register(app: typer.Typer) -> None:
+    from knoxel.cli import DATA, DEBUG, SET
 
-    if jobs is not None and jobs < 1:
-        _fail(InputError(f"--jobs {jobs}: expected a number of processes, 1 or more"), debug)
-    code = 0  # the exit code: 2 if a file was bad input, else 1 if a run failed or missed its goal
+    @app.command()
+    def demo(scenarios: list[Path] = typer.Argument(..., help="scenario files"), data: Path = DATA,
+             set_: Optional[list[str]] = SET,
+             jobs: Optional[int] = typer.Option(None, "--jobs", help="scenarios run at once (default: one per core)"),
+             debug: bool = DEBUG) -> None:
+        """Run each scenario end to end into DATA/<scenario name> and print a summary per scenario."""
+        from contextlib import closing
 
-    def fail(scenario: Path, line: str, exit_code: int = 1) -> None:
-        nonlocal code
-        code = max(code, exit_code)
-        named = line if line.startswith(str(scenario)) else f"{scenario}: {line}"  # input errors name their file
-        err.print(f"knoxel: {named}", markup=False, highlight=False, soft_wrap=True)
+        from knoxel.cli import _checked_overrides, _checked_scenario, _fail, err, line_and_code, out
+        from knoxel.errors import InputError
 
-    checked = []  # every file is read first: a broken one is reported before anything runs
-    for scenario in scenarios:
+        def say(scenario: Path, line: str) -> None:
+            named = line if line.startswith(str(scenario)) else f"{scenario}: {line}"  # input errors name their file
+            err.print(f"knoxel: {named}", markup=False, highlight=False, soft_wrap=True)
+
         try:
-            checked.append((scenario, *_checked(scenario, set_)))
-        except (KnoxelError, Exception) as e:  # noqa: BLE001
-            if debug:
-                raise
-            if isinstance(e, KnoxelError):
-                fail(scenario, e.line(), e.exit_code)
-            else:
-                fail(scenario, f"{type(e).__name__}: {e}")
-    workers = 1 if debug else min(jobs or cores(), len(checked))
-    if workers > 1:
-        from knoxel.prefect_server import start_soon
-
-        start_soon()  # the server starts while the run specs are made and the workers start up
-        from knoxel.cli import out
-
-        out.print(f"running {len(checked)} scenarios side by side, {workers} at a time; each is reported "
-                  "when it and those before it are done", soft_wrap=True, highlight=False)
-    from knoxel.tasks import RunSpec  # imports Prefect
-
-    specs = [(scenario, RunSpec(scenario_path=str(path), data_dir=str(Path(data) / loaded.name), overrides=overrides))
-             for scenario, path, loaded, overrides in checked]
-    if workers <= 1:
-        for scenario, spec in specs:
+            if jobs is not None and jobs < 1:
+                raise InputError(f"--jobs {jobs}: expected a number of processes, 1 or more")
+            overrides = _checked_overrides(set_)
+        except Exception as e:  # noqa: BLE001
+            _fail(e, debug)
+        checked, bad = [], 0
+        for scenario in scenarios:
             try:
-                _report(scenario, spec, _run(spec))
-            except (KnoxelError, Exception) as e:  # noqa: BLE001
+                checked.append((scenario, *_checked_scenario(scenario)))
+            except Exception as e:  # noqa: BLE001
                 if debug:
                     raise
-                fail(scenario, e.line() if isinstance(e, KnoxelError) else str(e))
-    else:
-        from concurrent.futures import ProcessPoolExecutor
-        from multiprocessing import get_context
+                say(scenario, line_and_code(e)[0])
+                bad += 1
+        if bad:
+            raise typer.Exit(2)
 
-        # spawn, not fork: this process has threads (the server's start), and a fork copies their locks
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_quiet_worker) as pool:
-            futures = [pool.submit(_run_in_worker, spec) for _, spec in specs]
-            for (scenario, spec), future in zip(specs, futures):
-                try:
-                    result = future.result()
-                    if isinstance(result, Broke):
-                        fail(scenario, result.line)
-                        continue
-                    _report(scenario, spec, result)
-                except (KnoxelError, Exception) as e:  # noqa: BLE001 - a worker killed, or a goal not reached
-                    fail(scenario, e.line() if isinstance(e, KnoxelError) else f"{type(e).__name__}: {e}")
-    if code:
-        raise typer.Exit(code)
+        workers = 1 if debug else min(jobs or cores(), len(checked))
+        code, starting = 0, None
+        try:
+            if workers > 1:
+                from knoxel.prefect_server import start_soon
 
+                starting = start_soon()  # the server starts while the specs are made and the workers start up
+                out.print(f"running {len(checked)} scenarios side by side, {workers} at a time; each is reported "
+                          "once it and those before it are done", soft_wrap=True, highlight=False)
+            from knoxel.tasks import RunSpec  # imports Prefect
 
-def register(app) -> None:
-    app.command()(demo)
+            specs = [RunSpec(scenario_path=str(path), data_dir=str(Path(data) / loaded.name), overrides=overrides)
+                     for _, path, loaded in checked]
+            if workers > 1:
+                outcomes = side_by_side(specs, workers)
+            else:
+                outcomes = (_run(s) if debug else _outcome(s) for s in specs)
+            with closing(outcomes):
+                for (scenario, *_), spec, result in zip(checked, specs, outcomes):
+                    try:
+                        if isinstance(result, Broke):
+                            say(scenario, result.line)
+                            code = max(code, result.exit_code)
+                        else:
+                            _report(scenario, spec, result)
+                    except Exception as e:  # noqa: BLE001 - a goal not reached, an unreadable outcome
+                        if debug:
+                            raise
+                        line, c = line_and_code(e)
+                        say(scenario, line)
+                        code = max(code, c)
+        except Exception as e:  # noqa: BLE001
+            _fail(e, debug)
+        finally:
+            if starting is not None:
+                starting.join()
+        if code:
+            raise typer.Exit(code)
