@@ -131,7 +131,7 @@ def pipeline_rows(data_root: Path) -> list[list[str]]:
                  *(f"{res[n]['cold_wall']:.1f} / {res[n]['warm_wall']:.1f}" for n in SCENARIOS), "s, cold / warm"])
     rows.append(["knoxel run", "fixed cost: `--until simulate`, cached",
                  *(f"{res[n]['until_wall']:.1f}" for n in SCENARIOS),
-                 "s wall: interpreter, imports, Prefect temporary server"])
+                 "s wall: interpreter, imports, the flow on the shared server"])
     rows.append(["knoxel stage", "concepts alone, learn.place_decimals=4",
                  *(f"{res[n]['stage_wall']:.1f} (stage {stage_seconds(res[n]['stage'].get('concepts'))})"
                    for n in SCENARIOS), "s wall (stage seconds)"])
