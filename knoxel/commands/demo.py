@@ -158,7 +158,7 @@ def register(app: typer.Typer) -> None:
              set_: Optional[list[str]] = SET,
              jobs: Optional[int] = typer.Option(None, "--jobs", help="scenarios run at once (default: one per core)"),
              debug: bool = DEBUG) -> None:
-        """Run each scenario end to end into DATA/<scenario name> and print a summary per scenario."""
+        """Run each scenario end to end into DATA/<scenario name>, side by side, and print a summary per scenario in the order given."""
         from contextlib import closing
 
         from knoxel.cli import _checked_overrides, _checked_scenario, _fail, err, line_and_code, out

@@ -16,7 +16,7 @@ import typer
 from knoxel.errors import KnoxelError
 
 server_app = typer.Typer(add_completion=False, no_args_is_help=True,
-                         help="the background Prefect server shared by knoxel commands")
+                         help="The background Prefect server shared by knoxel commands: status, start, stop.")
 
 
 def _fail(e: BaseException, debug: bool) -> None:
