@@ -238,18 +238,26 @@ def start_soon(home: Path | None = None):
     return thread
 
 
-def in_use(home: Path | None = None) -> bool:
-    """Whether a knoxel command holds the server of ``home`` now (``server.clients``)."""
-    files = Files(home or prefect_home())
-    if not files.clients.exists():
-        return False
-    fd = os.open(files.clients, os.O_RDWR)
+def try_exclusive(path: Path) -> int | None:
+    """An exclusive lock on ``path`` if nobody holds it (its fd: closing it lets go), else None."""
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def in_use(home: Path | None = None) -> bool:
+    """Whether a knoxel command holds the server of ``home`` now (``server.clients``)."""
+    files = Files(home or prefect_home())
+    if not files.home.exists():
+        return False
+    fd = try_exclusive(files.clients)
+    if fd is None:
         return True
-    finally:
-        os.close(fd)  # closing drops the lock if it was taken
+    os.close(fd)
     return False
 
 

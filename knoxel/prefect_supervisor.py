@@ -12,25 +12,13 @@ drops a dead command's lock, and the idle time then runs out.
 from __future__ import annotations
 
 import argparse
-import fcntl
 import os
 import sys
 import threading
 import time
 from pathlib import Path
 
-from knoxel.prefect_server import Files, read_record
-
-
-def _free(path: Path) -> int | None:
-    """An exclusive lock on ``path`` if nobody holds it (its fd), else None."""
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        os.close(fd)
-        return None
-    return fd
+from knoxel.prefect_server import Files, read_record, try_exclusive
 
 
 def is_idle(files: Files, idle: float, now: float) -> bool:
@@ -46,11 +34,11 @@ def _withdraw(files: Files, idle: float) -> bool:
     """Stop taking clients if idle: drop the record (ours only) under both locks. True if done."""
     if not is_idle(files, idle, time.time()):
         return False
-    start_fd = _free(files.lock)  # a command is finding or starting the server: not now
+    start_fd = try_exclusive(files.lock)  # a command is finding or starting the server: not now
     if start_fd is None:
         return False
     try:
-        clients_fd = _free(files.clients)  # a command is using the server: not now
+        clients_fd = try_exclusive(files.clients)  # a command is using the server: not now
         if clients_fd is None:
             return False
         os.close(clients_fd)

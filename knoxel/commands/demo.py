@@ -97,15 +97,14 @@ def side_by_side(specs: list, workers: int) -> Iterator[Finished | Broke]:
     ctx = get_context("spawn")  # not fork: this process has threads (the server's start), and a fork copies their locks
     waiting = list(range(len(specs)))
     running: dict[int, tuple] = {}  # index -> (process, the end its outcome arrives on)
-    done: dict[int, Finished | Broke] = {}  # ended, not yet yielded
-    ended: set[int] = set()
+    done: dict[int, Finished | Broke] = {}
     try:
         for turn in range(len(specs)):
             while turn not in done:
                 for i in list(waiting):
                     if len(running) >= workers:
                         break
-                    if any(specs[j].data_dir == specs[i].data_dir and j not in ended for j in range(i)):
+                    if any(specs[j].data_dir == specs[i].data_dir and j not in done for j in range(i)):
                         continue
                     receive, send = ctx.Pipe(duplex=False)
                     proc = ctx.Process(target=_child, args=(specs[i], send), name=f"knoxel-demo-{i}")
@@ -127,8 +126,7 @@ def side_by_side(specs: list, workers: int) -> Iterator[Finished | Broke]:
                         done[i] = _died(proc.exitcode)
                     receive.close()
                     del running[i]
-                    ended.add(i)
-            yield done.pop(turn)
+            yield done[turn]
     finally:
         for proc, _ in running.values():
             proc.terminate()
