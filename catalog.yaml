@@ -155,4 +155,4 @@ sweep:
   type: pandas.ParquetDataset
   filepath: sweep.parquet
   metadata: {knoxel: {stage: sweep, schema: sweep,
-    description: "a regression sweep: one row per scenario and seed, judged by SCENARIOS.md"}}
+    description: "a regression sweep: one row per scenario and seed, judged by the rule of docs/scenarios.md"}}

@@ -4,7 +4,7 @@
 
 ``knoxel generate`` writes COUNT scenarios (families taken in turn) into DATA/suite, ``knoxel
 sweep DATA/suite --seeds 1`` runs each through the whole chain (real simulator, planners,
-Prefect) and judges it by SCENARIOS.md; this prints the pass rate per family beside the
+Prefect) and judges it by the rule of docs/scenarios.md; this prints the pass rate per family beside the
 targets (95 % overall, 90 % in every family) and the cause of each failure: the stage that
 failed, or which criterion of the judging rule did not hold, with what was learned.
 """

@@ -9,7 +9,7 @@ Learning pass rate of both paper scenarios over seeds 1..10 at
 * 30, 15, 10 fps (sigma 0.0033),
 * 10 % of the frames lost at random (``drop_rate=0.1``, 30 fps, sigma 0.0033).
 
-"Learning pass" is the concept part of the judging rule of SCENARIOS.md (learned and expected
+"Learning pass" is the concept part of the judging rule of docs/scenarios.md (learned and expected
 concepts match one to one), on the pipeline's own pure chain: simulate -> observe ->
 extract_keyframes -> build_knoxels -> learn (as ``tests/learn/test_learn_seeds_sim.py``).
 The physics does not depend on sigma or the drop rate, so each (scenario, seed, fps) is

@@ -57,7 +57,7 @@ WORK_X, WORK_Y = 0.36, 0.27
 MARGIN = 0.03  # free space between footprints
 SPOT_SEPARATION = 0.10  # unrelated put-downs this far apart never form an ``at`` cluster
 DESK_XY = ((0.0, 0.0), (2.5, 0.0), (0.0, 2.5), (2.5, 2.5))
-PLACE_TOLERANCE = 0.01  # the judging rule's tolerance on a place (SCENARIOS.md)
+PLACE_TOLERANCE = 0.01  # the judging rule's tolerance on a place (docs/scenarios.md)
 
 
 class GenerationError(ValueError):

@@ -1,4 +1,4 @@
-"""EVALUATION ONLY: the judging rule of SCENARIOS.md ("How a run is judged").
+"""EVALUATION ONLY: the judging rule of docs/scenarios.md ("How a run is judged").
 
 A learned concept matches an expected one when the relation is the same, the source
 properties are the same, and the target properties include the expected ones (a desk place

@@ -49,7 +49,7 @@ def judge_scene(scene: pd.DataFrame, concepts: pd.DataFrame, goals: pd.DataFrame
 def outcome(final_scene: pd.DataFrame, final_truth: pd.DataFrame, concepts: pd.DataFrame, goals: pd.DataFrame,
             plan: pd.DataFrame, log: pd.DataFrame, robot_desk: str, params: PlanningParams,
             desk_origins: Mapping[str, Sequence[float]]) -> dict[str, Any]:
-    """The outcome record (`knoxel show outcome --json`, SCENARIOS.md "What a run must show")."""
+    """The outcome record (`knoxel show outcome --json`, docs/scenarios.md "What a run shows")."""
     seen = judge_scene(final_scene, concepts, goals, robot_desk, params, desk_origins)
     true = judge_scene(final_truth, concepts, goals, robot_desk, params, desk_origins)
     formulas = {int(r.concept_id): r.formula for r in goals.itertuples()}

@@ -1,4 +1,4 @@
-"""Scenario files: typed models and loading (the contract is ../shared/SCENARIOS.md).
+"""Scenario files: typed models and loading (the format is described in docs/scenarios.md).
 
 A scenario is checked completely before anything is written. Every fault is reported as
 one ``ScenarioError`` naming the file, the key path (``demonstrations[0].objects[2].shape``)
@@ -10,8 +10,11 @@ for the demonstrating robot, the simulator and evaluation only.
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
+import types
+import typing
 from pathlib import Path
 from typing import Annotated, Any, Callable, Literal, Union
 
@@ -37,6 +40,8 @@ Unit = Annotated[float, Field(ge=0.0, le=1.0)]
 DEFAULT_DESK_SIZE = (1.0, 0.7)
 # Footprints closer than this are treated as overlapping: the physics would push them apart.
 OVERLAP_TOLERANCE = 0.002
+# How alike an unknown key and a known one must be (difflib ratio) to be offered as "did you mean".
+CLOSE = 0.6
 
 
 class _Strict(BaseModel):
@@ -52,9 +57,10 @@ class Vision(_Strict):
 
 
 class Desk(_Strict):
-    id: str = Field(pattern=r"^[A-Za-z0-9_-]+$")
-    xy: Vec2
-    size: Annotated[list[float], Field(min_length=2, max_length=2)] = list(DEFAULT_DESK_SIZE)
+    id: str = Field(pattern=r"^[A-Za-z0-9_-]+$", description="the desk's name, unique in the scenario")
+    xy: Vec2 = Field(description="centre of the desk top in the world frame (m)")
+    size: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(
+        list(DEFAULT_DESK_SIZE), description="x and y extent of the desk top (m)")
 
     @field_validator("size")
     @classmethod
@@ -68,12 +74,15 @@ class ObjectKnowledge(_Strict):
     """What the robot knows of an object beforehand (shape, size, class, capacity) and the colour
     it is given; shared by scenario files and imported recordings (``knoxel.recordings``)."""
 
-    id: str = Field(pattern=r"^[A-Za-z0-9_-]+$")
-    shape: Shape
-    size: Union[float, Vec3]
-    rgb: Annotated[list[Unit], Field(min_length=3, max_length=3)]
-    class_: str | None = Field(None, alias="class")
-    capacity: int | None = Field(None, ge=1)
+    id: str = Field(pattern=r"^[A-Za-z0-9_-]+$", description="the object's name, unique in its layout")
+    shape: Shape = Field(description="cube, cylinder, prism (upright equilateral triangle) or pallet")
+    size: Union[float, Vec3] = Field(
+        description="edge of a cube, diameter and height of a cylinder, side and height of a prism (m); "
+        "a pallet's [x, y, z] outer extent (m)")
+    rgb: Annotated[list[Unit], Field(min_length=3, max_length=3)] = Field(
+        description="colour the object is rendered in, red, green, blue each 0 to 1; the robot perceives its own")
+    class_: str | None = Field(None, alias="class", description="the object's instance_of property (default: its id)")
+    capacity: int | None = Field(None, ge=1, description="how many objects a pallet holds (required for a pallet)")
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, allow_inf_nan=False)
 
@@ -107,8 +116,8 @@ class ObjectKnowledge(_Strict):
 
 
 class SceneObject(ObjectKnowledge):
-    xy: Vec2
-    yaw: float = 0.0
+    xy: Vec2 = Field(description="position relative to the centre of the desk it stands on (m)")
+    yaw: float = Field(0.0, description="turn about the vertical axis (rad)")
 
     def footprint_half(self) -> tuple[float, float]:
         """Half extents of the yaw-rotated footprint's bounding box on the desk (m)."""
@@ -118,23 +127,23 @@ class SceneObject(ObjectKnowledge):
 
 
 class PlacedObject(SceneObject):
-    desk: str
+    desk: str = Field(description="the desk the object stands on")
 
 
 class Stack(_Strict):
-    stack: str
-    onto: str
+    stack: str = Field(description="step: the object the demonstrator puts on top of another")
+    onto: str = Field(description="the object it is put on")
 
 
 class Put(_Strict):
-    put: str
-    in_: str = Field(alias="in")
+    put: str = Field(description="step: the object the demonstrator puts into a pallet")
+    in_: str = Field(alias="in", description="the pallet it is put into")
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
 
 class Move(_Strict):
-    move: str
-    to: Vec2
+    move: str = Field(description="step: the object the demonstrator puts down at a place of the desk")
+    to: Vec2 = Field(description="the place, relative to the desk's centre (m)")
 
 
 def _step_kind(raw: Any) -> str | None:
@@ -158,16 +167,20 @@ Step = Annotated[
 
 
 class Demonstration(_Strict):
-    desk: str
-    objects: Annotated[list[SceneObject], Field(min_length=1)]
-    steps: Annotated[list[Step], Field(min_length=1)]
+    desk: str = Field(description="the desk where the demonstration happens")
+    objects: Annotated[list[SceneObject], Field(min_length=1)] = Field(
+        description="the layout at the start of this demonstration (at least one object)")
+    steps: Annotated[list[Step], Field(min_length=1)] = Field(
+        description="what the demonstrating robot does, in order (at least one step); never read by the learner")
 
 
 class ExpectedConcept(BaseModel):
     model_config = ConfigDict(extra="allow", frozen=True)
-    source: dict[str, str]
-    target: dict[str, Union[str, Vec2]]  # an "at" concept's target is {place: [x, y]}
-    relation: str
+    source: dict[str, str] = Field(description="properties of the objects the concept moves, e.g. {color: yellow}")
+    # an "at" concept's target is {place: [x, y]}
+    target: dict[str, Union[str, Vec2]] = Field(
+        description="properties of what they are put on or in, or {place: [x, y]} for a place of the desk (m)")
+    relation: str = Field(description='the relation: "on", "in" or "at" (quote "on": YAML 1.1 reads it as true)')
 
     @field_validator("relation", mode="before")
     @classmethod
@@ -178,31 +191,34 @@ class ExpectedConcept(BaseModel):
 
 class Expect(BaseModel):
     model_config = ConfigDict(extra="allow", frozen=True)
-    concepts: list[ExpectedConcept] = []
-    relations: int | None = Field(None, ge=0)
+    concepts: list[ExpectedConcept] = Field([], description="the concepts the learner should find, one to one")
+    relations: int | None = Field(None, ge=0, description="relations of the learned kinds in the final scene (unchecked if absent)")
 
 
 class RobotStart(_Strict):
-    desk: str
+    desk: str = Field(description="the desk the learning robot starts at")
 
 
 class Reproduction(_Strict):
-    robot: RobotStart
-    objects: Annotated[list[PlacedObject], Field(min_length=1)]
-    expect: Expect = Expect()
+    robot: RobotStart = Field(description="where the learning robot starts")
+    objects: Annotated[list[PlacedObject], Field(min_length=1)] = Field(
+        description="the new scene: objects, each with the desk it stands on (at least one)")
+    expect: Expect = Field(Expect(), description="for evaluation only, never read by the learner: what a passing run shows")
 
 
 class Scenario(_Strict):
-    name: str = Field(pattern=r"^[a-z0-9_-]+$")
-    description: str | None = None
+    name: str = Field(pattern=r"^[a-z0-9_-]+$", description="the scenario's name: lower case letters, digits, _ and -")
+    description: str | None = Field(None, description="free text")
     # Optional: the concept family a generated scenario was drawn from (`knoxel generate`);
     # sweeps tabulate pass rates by it. Never read by the learner.
-    family: str | None = Field(None, pattern=r"^[a-z0-9_+-]+$")
-    seed: int
-    vision: Vision = Vision()
-    desks: Annotated[list[Desk], Field(min_length=1)]
-    demonstrations: Annotated[list[Demonstration], Field(min_length=1)]
-    reproduction: Reproduction
+    family: str | None = Field(None, pattern=r"^[a-z0-9_+-]+$",
+                               description="the concept family a generated scenario was drawn from")
+    seed: int = Field(description="every random draw of a run (noise, jitter) derives from it; `sweep --seeds` replaces it")
+    vision: Vision = Field(Vision(), description="the camera; the defaults are the paper's")
+    desks: Annotated[list[Desk], Field(min_length=1)] = Field(description="the workdesks (at least one)")
+    demonstrations: Annotated[list[Demonstration], Field(min_length=1)] = Field(
+        description="what the demonstrating robot shows, each from its own layout (at least one)")
+    reproduction: Reproduction = Field(description="the new situation the learning robot must handle")
 
     def desk(self, desk_id: str) -> Desk:
         return next(d for d in self.desks if d.id == desk_id)
@@ -308,8 +324,57 @@ def _format_loc(loc: tuple[Any, ...]) -> str:
     return out or "(top level)"
 
 
+def _models(annotation: Any) -> list[type[BaseModel]]:
+    """The pydantic models an annotation stands for (a model, or a union's model members)."""
+    while typing.get_origin(annotation) is Annotated:
+        annotation = typing.get_args(annotation)[0]
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    if typing.get_origin(annotation) in (Union, types.UnionType):
+        return [m for a in typing.get_args(annotation) for m in _models(a)]
+    return []
+
+
+def _keys(model: type[BaseModel]) -> dict[str, Any]:
+    """A model's keys as a file writes them (aliases: `class`, `in`) and their annotations."""
+    return {(f.alias or name): f.annotation for name, f in model.model_fields.items()}
+
+
+def _inner(annotation: Any, part: Any) -> Any:
+    """The annotation one key path part (a key, a list index, a union tag) further in."""
+    while typing.get_origin(annotation) is Annotated:
+        annotation = typing.get_args(annotation)[0]
+    if isinstance(part, int):
+        args = typing.get_args(annotation)
+        return args[0] if typing.get_origin(annotation) is list and args else None
+    models = _models(annotation)
+    tagged = [m for m in models if m.__name__ == part]
+    if tagged:
+        return tagged[0]
+    return next((_keys(m)[part] for m in models if part in _keys(m)), None)
+
+
+def known_keys(loc: tuple[Any, ...]) -> list[str]:
+    """Every key a scenario may have at the mapping that key path ``loc`` leads to."""
+    annotation: Any = Scenario
+    for part in loc:
+        annotation = _inner(annotation, part)
+        if annotation is None:
+            return []
+    return sorted({k for m in _models(annotation) for k in _keys(m)})
+
+
+def _unknown_key(loc: tuple[Any, ...]) -> str:
+    """"unknown key `x`", and the closest known key at that place when one is close (difflib)."""
+    key = loc[-1]
+    close = difflib.get_close_matches(str(key), known_keys(loc[:-1]), n=1, cutoff=CLOSE)
+    return f"unknown key `{key}`" + (f"; did you mean `{close[0]}`?" if close else "")
+
+
 def _first_error(err: ValidationError) -> tuple[str, str]:
-    e = err.errors()[0]
+    errors = err.errors()
+    # A misspelt key is both an unknown key and a missing one: the unknown key names the typo.
+    e = next((x for x in errors if x["type"] == "extra_forbidden"), errors[0])
     ctx_err = (e.get("ctx") or {}).get("error")
     if isinstance(ctx_err, _KeyFault):
         return ctx_err.path, ctx_err.message
@@ -321,10 +386,17 @@ def _first_error(err: ValidationError) -> tuple[str, str]:
     if e["type"] == "missing":
         msg = "required key is missing"
     elif e["type"] == "extra_forbidden":
-        msg = "unknown key"
+        msg = _unknown_key(tuple(e["loc"]))
     elif e["type"] == "literal_error":
         msg = f"{e.get('input')!r} is not one of {e['ctx']['expected']}"
     return _format_loc(loc), msg
+
+
+def _unexplained(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The errors less each missing key that an unknown key beside it is a misspelling of."""
+    typos = {(tuple(e["loc"][:-1]), m) for e in errors if e["type"] == "extra_forbidden"
+             for m in difflib.get_close_matches(str(e["loc"][-1]), known_keys(tuple(e["loc"][:-1])), n=1, cutoff=CLOSE)}
+    return [e for e in errors if not (e["type"] == "missing" and (tuple(e["loc"][:-1]), e["loc"][-1]) in typos)]
 
 
 def _non_string_key(node: Any, path: tuple = ()) -> tuple | None:
@@ -350,7 +422,7 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         return Scenario.model_validate(data)
     except ValidationError as err:
         path, msg = _first_error(err)
-        more = len(err.errors()) - 1
+        more = len(_unexplained(err.errors())) - 1
         raise ScenarioError(source, path, msg + (f" (and {more} more)" if more > 0 else "")) from None
 
 

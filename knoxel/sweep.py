@@ -1,7 +1,7 @@
 """EVALUATION ONLY: pure helpers of the regression sweep (no Prefect, no simulator).
 
 A sweep runs each scenario for each seed as a full run, each in its own data dir
-``DATA/<scenario>/seed-<n>/``, judges every run by SCENARIOS.md (``knoxel.judge``) and
+``DATA/<scenario>/seed-<n>/``, judges every run by the rule of docs/scenarios.md (``knoxel.judge``) and
 keeps one row per run in the ``sweep`` artifact (``schemas/sweep.py``). This module holds
 what that needs besides the running itself: the seed ranges of the command line, the run
 dirs, one row per run (judged, or failed with its one-line error), the table, the pass
@@ -97,6 +97,17 @@ def one_line(e: BaseException) -> str:
     text = e.line() if isinstance(e, KnoxelError) else f"{type(e).__name__}: {e}"
     lines = [line.strip() for line in str(text).splitlines() if line.strip()]
     return lines[0] if lines else type(e).__name__
+
+
+def progress_line(k: int, n: int, row: Mapping[str, Any]) -> str:
+    """The line a sweep prints as its k-th of n runs ends: which run, its verdict, how long."""
+    if row.get("error"):
+        verdict = f"ERROR {row['error']}"
+    elif row.get("passed"):
+        verdict = "PASS"
+    else:
+        verdict = "FAIL (not: " + ", ".join(k2 for k2 in VERDICT if k2 != "passed" and not row.get(k2)) + ")"
+    return f"run {k} of {n}: {row['scenario']} seed {row['seed']}: {verdict}  ({row.get('seconds', 0):.0f} s)"
 
 
 def stage_seconds(stages: Iterable[Mapping[str, Any]]) -> dict[str, float]:

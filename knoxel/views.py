@@ -1,7 +1,7 @@
 """How artifacts read to a person (tables) and to a program (JSON records).
 
 The forms of `knoxel show concepts --json` and `knoxel show outcome --json` are a contract
-(SCENARIOS.md, "What a run must show").
+(docs/scenarios.md, "What a run shows").
 """
 
 from __future__ import annotations
@@ -108,7 +108,7 @@ def outcome(store: Store, ref: ArtifactRef) -> View:
 def summary(store: Store, trace, expect=None) -> View:
     """The per-scenario summary `knoxel demo` prints: concepts, formula, plan, goal, verdict.
 
-    With ``expect`` (the scenario's evaluation block) the run is also judged by SCENARIOS.md.
+    With ``expect`` (the scenario's evaluation block) the run is also judged by the rule of docs/scenarios.md.
     """
     learned = concepts(store, trace.refs["concepts"]).records if "concepts" in trace.refs else []
     recs = [{"concept": c["words"], "relation": c["relation"], "formula": c["formula"] or "-"} for c in learned]
@@ -124,7 +124,7 @@ def summary(store: Store, trace, expect=None) -> View:
 
         verdict = judge(learned, result, expect)
         failed = [k for k, v in verdict.items() if k != "passed" and not v]
-        lines.append("PASS by the judging rule of SCENARIOS.md" if verdict["passed"]
+        lines.append("PASS by the judging rule of docs/scenarios.md" if verdict["passed"]
                      else f"FAIL by the judging rule: {', '.join(failed)}")
     return View("summary", recs, ["concept", "relation", "formula"], note="\n".join(lines))
 

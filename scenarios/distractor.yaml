@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/scenario.schema.json
 # Not in the paper: red cubes go into the green pallet, while a blue distractor is moved to
 # a different, unrelated spot of the desk in each demonstration. The distractor's moves are
 # real manipulations (OMUs) but form no cluster, so no concept may come of them. The red

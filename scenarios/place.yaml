@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/scenario.schema.json
 # Not in the paper: an absolute-position concept (section 4.7: the workdesk origin as a
 # virtual target). In both demonstrations the blue object is put at the same spot of the
 # desk, from different start positions; the learning robot must bring the blue object in

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/scenario.schema.json
 # Not in the paper: a tower of four colours (green, yellow, red, blue from the bottom up),
 # demonstrated twice with objects of different shapes. Three "on" concepts must be learned;
 # the clusters between non-adjacent layers (red over green, blue over yellow, blue over

@@ -1,4 +1,4 @@
-"""Regression sweeps: one row per run (scenario, seed), judged by SCENARIOS.md."""
+"""Regression sweeps: one row per run (scenario, seed), judged by the rule of docs/scenarios.md."""
 
 from typing import Optional
 
@@ -14,7 +14,7 @@ class Sweep(Table):
     family: Optional[Series[str]] = col("the scenario's concept family (`family:` of a generated scenario); '' when none")
     seed: Series[int] = col("the seed the run used (replacing the scenario's)")
     data_dir: Series[str] = col("the run's own data dir, where its artifacts stay inspectable")
-    passed: Series[bool] = col("the run passes the judging rule of SCENARIOS.md")
+    passed: Series[bool] = col("the run passes the judging rule of docs/scenarios.md")
     concepts_match: Series[bool] = col("learned and expected concepts match one to one")
     goal_satisfied: Series[bool] = col("the goal holds as the learning robot perceives it")
     goal_satisfied_truth: Series[bool] = col("the goal holds by the simulator's exact poses")

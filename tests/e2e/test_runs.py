@@ -1,4 +1,4 @@
-"""End to end through the real CLI, Prefect server, simulator and planners; judged by SCENARIOS.md."""
+"""End to end through the real CLI, Prefect server, simulator and planners; judged by the rule of docs/scenarios.md."""
 
 import json
 

@@ -1,6 +1,6 @@
 """Every concept family end to end (issue 12, point 4): one small generated scenario each
 (one desk, two demonstrations, few objects), run as one suite by the real ``knoxel sweep``
-(simulator, planners, the learning robot, Prefect) and judged by SCENARIOS.md's rule."""
+(simulator, planners, the learning robot, Prefect) and judged by the rule of docs/scenarios.md."""
 
 from __future__ import annotations
 

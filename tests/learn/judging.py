@@ -1,4 +1,4 @@
-"""The judging rule of SCENARIOS.md for the learner's tests: knoxel.judge on concept tables."""
+"""The judging rule of docs/scenarios.md for the learner's tests: knoxel.judge on concept tables."""
 
 from __future__ import annotations
 

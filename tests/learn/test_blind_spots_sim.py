@@ -1,7 +1,7 @@
 """The learner's blind spots (issue 12, point 2) on real simulated demonstrations.
 
 The chain is the pipeline's own code without Prefect (as in ``test_learn_seeds_sim``):
-simulate -> camera -> keyframes -> knoxels -> learn; judged by SCENARIOS.md's rule against
+simulate -> camera -> keyframes -> knoxels -> learn; judged by the rule of docs/scenarios.md against
 each file's ``expect``, which only this test reads. ``test_*_end_to_end`` run the same files
 through the real CLI (planning, the learning robot, the outcome).
 """

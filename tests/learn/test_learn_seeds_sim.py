@@ -2,7 +2,7 @@
 
 The seed drives every random draw (the demonstrator's placement jitter, the camera noise).
 The chain is the pipeline's own code without Prefect: simulate -> camera -> keyframes ->
-knoxels -> learn. Judged by SCENARIOS.md against ``expect``, which only this test reads.
+knoxels -> learn. Judged by docs/scenarios.md against ``expect``, which only this test reads.
 """
 
 import json
