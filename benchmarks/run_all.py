@@ -18,6 +18,8 @@
   "issue 13 targets" (figure, measured, target, met).
 * A warm ``knoxel run`` on the shared background Prefect server beside a bare
   ``python -c "import prefect"`` measured in the same run (``bench_warm.py``).
+* ``knoxel show plan`` beside a bare ``python -c`` that reads the same Parquet file with pandas,
+  alternated in the same run (``bench_show.py``; target: at most 2x).
 * Manipulation over many seeds (``bench_manipulation.py``): towers, pallets, the paper's
   scenarios, steps achieved by the simulator's truth and ``demo_steps``' agreement with it,
   printed as a second table (``--manipulation-seeds``, default 50; ``--manipulation-jobs``).
@@ -43,7 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks import (  # noqa: E402
-    bench_families, bench_manipulation, bench_planners, bench_projection_search, bench_simulation, bench_warm,
+    bench_families, bench_manipulation, bench_planners, bench_projection_search, bench_show, bench_simulation,
+    bench_warm,
 )
 from benchmarks._table import print_table  # noqa: E402
 
@@ -195,6 +198,18 @@ def warm_rows(m: dict) -> list[list[str]]:
     return [[b, c, v, "-", u] for b, c, v, u in bench_warm.rows(m)]
 
 
+def _show(data_root: Path | None) -> dict:
+    """bench_show on the cold run's experiment1 data dir when there is one, else on a fresh one."""
+    data = (data_root / "experiment1") if data_root is not None else None
+    if data is not None and (data / "plan").is_dir():
+        return bench_show.measure(data)
+    tmp = Path(tempfile.mkdtemp(prefix="knoxel-show-"))
+    try:
+        return bench_show.measure(bench_show.make_data(tmp))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data-root", type=Path, default=None, help="where the fresh data dirs go (default: a temp dir)")
@@ -227,6 +242,10 @@ def main(argv=None) -> None:
     warm = bench_warm.measure()
     rows += warm_rows(warm)
     targets += bench_warm.target_rows(warm)
+    print("  knoxel show beside a bare pandas read ...", file=sys.stderr, flush=True)
+    shown = _show(None if args.skip_runs else root)
+    rows += [[b, c, v, "-", u] for b, c, v, u in bench_show.rows(shown)]
+    targets += bench_show.target_rows(shown)
     print(f"machine: {machine()}")
     print(f"suite wall time: {time.perf_counter() - t0:.0f} s\n")
     print_table(["benchmark", "case", *SCENARIOS, "unit / notes"], rows)

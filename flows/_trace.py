@@ -12,10 +12,13 @@ from knoxel.tasks import STAGES, TASKS, RunSpec, StageResult
 class Trace:
     """Runs stages in the order a flow calls them, feeding each the refs the others made."""
 
-    def __init__(self, spec: RunSpec, pinned: dict[str, ArtifactRef] | None = None, until: str | None = None):
+    def __init__(self, spec: RunSpec, pinned: dict[str, ArtifactRef] | None = None, until: str | None = None,
+                 start: str | None = None):
         self.spec = spec
         self.until = until
+        self.start = start  # stages before it are not run: their outputs are the pinned (stored) ones
         self._stopped = False
+        self._started = start is None
         self.refs: dict[str, ArtifactRef] = dict(pinned or {})
         self.results: list[StageResult] = []
 
@@ -26,6 +29,9 @@ class Trace:
             return None
         if name == self.until:
             self._stopped = True
+        self._started = self._started or name == self.start
+        if not self._started:
+            return self._stored(name)
         stage = STAGES[name]  # every stage of ORDER is imported by tasks/__init__.py, or nothing runs
         missing = [i for i in stage.inputs if i not in self.refs]
         if missing:
@@ -46,6 +52,13 @@ class Trace:
         outputs = state.result()
         self.refs.update(outputs)
         self.results.append(StageResult(stage=name, state=state.name, outputs=outputs, seconds=seconds))
+        return outputs
+
+    def _stored(self, name: str) -> dict[str, ArtifactRef]:
+        """A stage before ``start``: its outputs as the store has them (``pinned``), not run."""
+        outputs = {o: self.refs[o] for o in STAGES[name].outputs if o in self.refs}
+        self.results.append(StageResult(stage=name, state="Stored", outputs=outputs,
+                                        message=f"not run: before --from {self.start}"))
         return outputs
 
     def record(self) -> dict:

@@ -9,7 +9,7 @@ from knoxel.flows.learn import learn_steps
 from knoxel.flows.publish import publish_run, run_summary
 from knoxel.flows.reproduce import reproduce_steps
 from knoxel.store import ArtifactRef
-from knoxel.tasks import STAGES, RunSpec
+from knoxel.tasks import ORDER, STAGES, RunSpec
 
 
 def _finish(trace: Trace, summary=None) -> Trace:
@@ -21,10 +21,19 @@ def _finish(trace: Trace, summary=None) -> Trace:
     return trace
 
 
+def stored_before(store, start: str) -> dict[str, ArtifactRef]:
+    """The current version of every artifact a stage before ``start`` wrote; a missing one is an
+    ``InputError`` naming it (nothing has run yet)."""
+    before = ORDER[:ORDER.index(start)]
+    return {art: store.current(art) for name in before for art in STAGES[name].outputs}
+
+
 @flow(name="knoxel-run", log_prints=False)
-def run(spec: RunSpec, until: str | None = None) -> Trace:
-    """The whole chain; with ``until``, stop after that stage."""
-    trace = Trace(spec, until=until)
+def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Trace:
+    """The whole chain; with ``until``, stop after that stage; with ``start``, run from that stage on,
+    each earlier stage's outputs the versions the data dir's latest run used (``Store.current``)."""
+    pinned = stored_before(spec.store, start) if start is not None else None
+    trace = Trace(spec, pinned=pinned, until=until, start=start)
     with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
         try:
             reproduce_steps(learn_steps(trace))

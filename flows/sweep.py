@@ -1,4 +1,4 @@
-"""Flow `sweep` (EVALUATION ONLY): each scenario for each seed as a full run, judged by SCENARIOS.md.
+"""Flow `sweep` (EVALUATION ONLY): each scenario for each seed as a full run, judged by the rule of docs/scenarios.md.
 
 Every run is the ``run`` flow of ``flows.run`` (the same stages, as a Prefect subflow named
 ``<scenario>-seed-<n>``) with ``RunSpec(seed=n)``, in its own data dir
@@ -95,7 +95,7 @@ def _artifacts(spec: RunSpec, trace, records_before: int | None) -> tuple[dict[s
 
 def judge_run(spec: RunSpec, name: str, trace=None, error: str = "", seconds: float = 0.0,
               records_before: int | None = None) -> dict[str, Any]:
-    """The row of one run: what it learned, its outcome, the verdict by SCENARIOS.md."""
+    """The row of one run: what it learned, its outcome, the verdict by docs/scenarios.md's judging rule."""
     from knoxel import views
     from knoxel.judge import judge
 
@@ -186,6 +186,20 @@ def _run_dask(runs: list[tuple[str, RunSpec]], address: str | None) -> list[dict
                 rows.append(future.result())
             except Exception as e:  # noqa: BLE001 - a crashed worker is a failed run, not a failed sweep
                 rows.append(judge_run(spec, name, None, f"worker: {helpers.one_line(e)}"))
+            _said(len(rows), len(runs), rows[-1])
+    return rows
+
+
+def _said(k: int, n: int, row: dict[str, Any]) -> None:
+    """"run k of N" on stdout as each run ends: a sweep is minutes of otherwise blank screen."""
+    print(helpers.progress_line(k, n, row), flush=True)
+
+
+def _run_sequential(runs: list[tuple[str, RunSpec]]) -> list[dict[str, Any]]:
+    rows = []
+    for name, spec in runs:
+        rows.append(sweep_run(spec, name))
+        _said(len(rows), len(runs), rows[-1])
     return rows
 
 
@@ -206,7 +220,7 @@ def sweep(scenarios: list[str], seeds: list[int], data_dir: str,
     if runner == "dask":
         rows = _run_dask(runs, address)
     else:
-        rows = [sweep_run(spec, name) for name, spec in runs]
+        rows = _run_sequential(runs)
     df = helpers.table(rows)
     manifest = {
         "scenarios": [str(Path(s).resolve()) for s in scenarios],

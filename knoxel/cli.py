@@ -17,6 +17,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from knoxel.commands import flag
 from knoxel.errors import InputError, KnoxelError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -25,9 +26,23 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 out = Console(width=None if sys.stdout.isatty() else 200)
 err = Console(stderr=True)
 
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import version
+
+        print(f"knoxel {version('knoxel')}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _main(show_version: bool = flag("--version", "print knoxel's version and exit", callback=_version,
+                                     is_eager=True)) -> None:
+    """Learn concepts from demonstrations, plan them in PDDL, do them again."""
+
+
 DATA = typer.Option(Path("data"), "--data", help="the data dir artifacts are versioned in")
 SET = typer.Option(None, "--set", help="override a parameter: SECTION.NAME=VALUE (see `knoxel params`)")
-DEBUG = typer.Option(False, "--debug", help="show tracebacks")
+DEBUG = flag("--debug", "show tracebacks")
 
 
 def line_and_code(e: BaseException) -> tuple[str, int]:
@@ -107,7 +122,7 @@ def _stage_table(trace, outputs: bool = True) -> Table:
     t.add_column("seconds", justify="right")
     if outputs:
         t.add_column("outputs")
-    styles = {"Completed": "green", "Cached": "cyan", "Failed": "red", "Skipped": "dim"}
+    styles = {"Completed": "green", "Cached": "cyan", "Stored": "cyan", "Failed": "red", "Skipped": "dim"}
     for r in trace.results:
         row = [r.stage, f"[{styles.get(r.state, '')}]{r.state}[/]", f"{r.seconds:.1f}"]
         if outputs:
@@ -116,8 +131,28 @@ def _stage_table(trace, outputs: bool = True) -> Table:
     return t
 
 
+def goal_failure(rec: dict) -> str | None:
+    """Why the outcome record ``rec`` fails its run, or None when the goal holds.
+
+    In simulation the goal must hold both as the learning robot perceives the end and by the
+    simulator's truth: perception saying "done" over a truth that says no is a perception error,
+    and it fails the run as loudly as a goal the robot sees missing. A record with no truth
+    (``goal_satisfied_truth`` absent: no simulator) is judged by perception alone."""
+    seen, truth = rec.get("goal_satisfied"), rec.get("goal_satisfied_truth")
+    replans = f"after {rec.get('replans', 0)} replans"
+    if not seen:
+        by_truth = ("holds" if truth else "does not hold either") if truth is not None else "is not known"
+        return (f"goal not reached: the learning robot does not see it holding at the end, {replans} "
+                f"(by the simulator's truth it {by_truth})")
+    if truth is not None and not truth:
+        return (f"goal not reached: it holds as perceived but not by the simulator's truth: a perception error "
+                f"({replans})")
+    return None
+
+
 def _check_goal(spec, trace) -> None:
-    """Raise ``GoalNotReached`` when the run judged its outcome and the goal was not perceived to hold.
+    """Raise ``GoalNotReached`` when the run judged its outcome and the goal does not hold, as
+    perceived or by the simulator's truth (``goal_failure``).
 
     Only the command fails: sweeps call the flow and judge the same outcome artifact themselves."""
     from knoxel.errors import GoalNotReached
@@ -125,31 +160,54 @@ def _check_goal(spec, trace) -> None:
     ref = trace.refs.get("outcome")
     if ref is None:
         return
-    rec = spec.store.load(ref)
-    if not rec.get("goal_satisfied"):
-        truth = "holds" if rec.get("goal_satisfied_truth") else "does not hold either"
-        raise GoalNotReached(f"goal not reached: the learning robot does not see it holding at the end, after "
-                             f"{rec.get('replans', 0)} replans (by the simulator's truth it {truth}); "
-                             f"artifacts kept in {spec.data_dir}")
+    why = goal_failure(spec.store.load(ref))
+    if why is not None:
+        raise GoalNotReached(f"{why}; artifacts kept in {spec.data_dir}")
+
+
+def _stored_inputs(spec, start: str) -> None:
+    """Fail before any flow runs when a stage before ``start`` has no stored output to start from."""
+    from knoxel.tasks import ORDER, STAGES
+
+    for name in ORDER[:ORDER.index(start)]:
+        for art in STAGES[name].outputs:
+            spec.store.current(art)
+
+
+def _print_verdict(spec, trace) -> None:
+    """The summary `knoxel demo` prints per scenario: concepts, plan, goal, and the verdict by
+    docs/scenarios.md's judging rule when the scenario has an ``expect`` block."""
+    from knoxel import views
+
+    if "outcome" in trace.refs:
+        views.summary(spec.store, trace, spec.scenario.reproduction.expect).print(out)
 
 
 @app.command()
 def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: Path = DATA,
         set_: Optional[list[str]] = SET,
         until: Optional[str] = typer.Option(None, "--until", help="stop after this stage"),
+        start: Optional[str] = typer.Option(None, "--from", help="run from this stage on; the stages before it "
+                                            "are not run, their outputs are those of the data dir's latest run"),
         debug: bool = DEBUG) -> None:
-    """Run the whole chain for SCENARIO: simulate, learn, plan, execute, check."""
+    """Run the whole chain for SCENARIO: simulate, learn, plan, execute, check; print the verdict."""
     try:
         from knoxel.tasks import ORDER
 
-        if until is not None and until not in ORDER:
-            raise InputError(f"--until {until}: unknown stage; stages: {', '.join(ORDER)}")
+        for flag, name in (("--until", until), ("--from", start)):
+            if name is not None and name not in ORDER:
+                raise InputError(f"{flag} {name}: unknown stage; stages: {', '.join(ORDER)}")
+        if start is not None and until is not None and ORDER.index(until) < ORDER.index(start):
+            raise InputError(f"--until {until} comes before --from {start}: nothing would run")
         spec = _spec(scenario, data, set_)
+        if start is not None:
+            _stored_inputs(spec, start)
         _connect()
         from knoxel.flows.run import run as run_flow
 
-        trace = run_flow(spec, until)
+        trace = run_flow(spec, until, start)
         _print_stage_table(trace, f"knoxel run {scenario}  (data: {data})")
+        _print_verdict(spec, trace)
         _check_goal(spec, trace)
     except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
         _fail(e, debug)
@@ -212,7 +270,7 @@ def _short(params: Any) -> str:
 @app.command()
 def show(artifact: str = typer.Argument(..., help="artifact name, or `concepts` / `outcome`"),
          data: Path = DATA, version: Optional[str] = typer.Option(None, "--version", help="a version (default: the latest run's)"),
-         as_json: bool = typer.Option(False, "--json", help="JSON records instead of a table"),
+         as_json: bool = flag("--json", "JSON records instead of a table"),
          limit: int = typer.Option(40, "--limit", help="table rows to print (JSON prints all)"),
          debug: bool = DEBUG) -> None:
     """Print an artifact: a readable table, or JSON records with --json."""

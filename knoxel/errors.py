@@ -49,7 +49,8 @@ class StageError(KnoxelError):
 
 
 class GoalNotReached(KnoxelError):
-    """A run whose learned goal does not hold, as the learning robot perceives the end, after all replans."""
+    """A run whose learned goal does not hold at the end, after all replans: as the learning robot
+    perceives it, or by the simulator's truth (a perception error)."""
 
     exit_code = 1
 

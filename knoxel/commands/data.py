@@ -18,11 +18,13 @@ from typing import Optional
 
 import typer
 
+from knoxel.commands import flag
+
 from knoxel.errors import InputError, KnoxelError
 
 
 _DATA = typer.Option(Path("data"), "--data", help="the data dir artifacts are versioned in")
-_DEBUG = typer.Option(False, "--debug", help="show tracebacks")
+_DEBUG = flag("--debug", "show tracebacks")
 
 
 def _cli():
@@ -97,7 +99,7 @@ def learn(data: Path = _DATA,
 # ------------------------------------------------------------------------------------ gc
 def gc(data: Path = _DATA,
        keep: int = typer.Option(..., "--keep", help="per artifact, keep the newest N versions (and the newest N runs)"),
-       dry_run: bool = typer.Option(False, "--dry-run", help="print what would be removed; remove nothing"),
+       dry_run: bool = flag("--dry-run", "print what would be removed; remove nothing"),
        debug: bool = _DEBUG) -> None:
     """Drop old versions: keep the newest N per artifact and runs, and all they were made from."""
     cli = _cli()

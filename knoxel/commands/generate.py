@@ -13,17 +13,20 @@ from typing import Optional
 
 import typer
 
+from knoxel.commands import flag
+
 
 def register(app: typer.Typer) -> None:
     @app.command()
-    def generate(out: Path = typer.Option(..., "--out", help="the folder to write the scenario files into"),
+    def generate(out: Optional[Path] = typer.Option(None, "--out", help="the folder to write the scenario files into "
+                                                    "(required unless --list)"),
                  count: int = typer.Option(12, "--count", help="how many scenarios (families taken in turn)"),
                  seed: int = typer.Option(1, "--seed", help="the seed every draw derives from"),
                  families: Optional[str] = typer.Option(None, "--families",
                                                         help="comma list of families (default: all; see --list)"),
-                 list_: bool = typer.Option(False, "--list", help="list the families and exit"),
-                 debug: bool = typer.Option(False, "--debug", help="show tracebacks")) -> None:
-        """Write COUNT generated scenarios (the SCENARIOS.md contract, with `family:`) into OUT."""
+                 list_: bool = flag("--list", "list the families and exit"),
+                 debug: bool = flag("--debug", "show tracebacks")) -> None:
+        """Write COUNT generated scenarios (the format of docs/scenarios.md, with `family:`) into OUT."""
         from knoxel.cli import _fail, out as console
 
         try:
@@ -34,6 +37,8 @@ def register(app: typer.Typer) -> None:
                 for name, fn in g.FAMILIES.items():
                     console.print(name, highlight=False)
                 return
+            if out is None:
+                raise InputError("--out: the folder to write the scenarios into is required (only --list needs none)")
             if count < 1:
                 raise InputError(f"--count {count}: must be at least 1")
             try:

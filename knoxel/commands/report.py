@@ -8,13 +8,15 @@ from typing import Optional
 
 import typer
 
+from knoxel.commands import flag
+
 
 def register(app: typer.Typer) -> None:
     @app.command()
     def report(data: Path = typer.Option(Path("data"), "--data", help="the data dir artifacts are versioned in"),
                out: Optional[Path] = typer.Option(None, "--out", help="the HTML file to write (default DATA/report.html)"),
-               no_movies: bool = typer.Option(False, "--no-movies", help="leave out the animated GIFs (faster)"),
-               debug: bool = typer.Option(False, "--debug", help="show tracebacks")) -> None:
+               no_movies: bool = flag("--no-movies", "leave out the animated GIFs (faster)"),
+               debug: bool = flag("--debug", "show tracebacks")) -> None:
         """Write an HTML report of the latest run in DATA, or of its latest sweep with a report per run, and print its path."""
         from knoxel.cli import _fail
 

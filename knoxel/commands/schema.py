@@ -11,6 +11,8 @@ import json
 
 import typer
 
+from knoxel.commands import flag
+
 KINDS = ("scenario",)
 
 
@@ -30,7 +32,7 @@ def schema_text() -> str:
 def register(app: typer.Typer) -> None:
     @app.command()
     def schema(kind: str = typer.Argument("scenario", help="what to print the JSON Schema of: scenario"),
-               keys: bool = typer.Option(False, "--keys", help="the key table of docs/scenarios.md instead")) -> None:
+               keys: bool = flag("--keys", "the key table of docs/scenarios.md instead")) -> None:
         """Print the JSON Schema of a scenario file (generated from the models that validate it)."""
         from knoxel.cli import _fail
         from knoxel.errors import InputError

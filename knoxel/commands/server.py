@@ -13,6 +13,8 @@ from typing import Optional
 
 import typer
 
+from knoxel.commands import flag
+
 from knoxel.errors import KnoxelError
 
 server_app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -39,7 +41,7 @@ def _describe(record) -> str:
 
 
 @server_app.command()
-def status(debug: bool = typer.Option(False, "--debug")) -> None:
+def status(debug: bool = flag("--debug", "show tracebacks")) -> None:
     """Whether the background server runs, where, and whether it answers (exit 1 if not running)."""
     from knoxel.prefect_env import prefect_home
     from knoxel.prefect_server import status as server_status
@@ -57,7 +59,7 @@ def status(debug: bool = typer.Option(False, "--debug")) -> None:
 
 @server_app.command()
 def start(idle: Optional[float] = typer.Option(None, "--idle", help="seconds without a command before it stops"),
-          debug: bool = typer.Option(False, "--debug")) -> None:
+          debug: bool = flag("--debug", "show tracebacks")) -> None:
     """Start the background server now (or find the running one)."""
     from knoxel.prefect_server import ensure
 

@@ -100,13 +100,14 @@ def render(data: Mapping[str, Any], data_dir: str, links: Mapping[tuple[str, int
         state = "PASS" if why is None else ("ERROR" if r["error"] else "FAIL")
         cls = "Completed" if why is None else "Failed"
         secs = json.loads(r["stage_seconds"] or "{}")
+        # The link comes before the thirteen stage columns: last, it was scrolled out of a 2200 px page.
         rows.append([f"<code>{_e(r['scenario'])}</code>", _e(r["seed"]), f'<span class="state-{cls}">{state}</span>',
+                     _link(*links.get((r["scenario"], int(r["seed"])), (None, "no report"))),
                      _e(r["formulas"] or "-"), "" if r["plan_cost"] is None else f"{r['plan_cost']:g}",
-                     f"{r['seconds']:.1f}", *[f"{secs[s]:.1f}" if s in secs else "" for s in stages],
-                     _link(*links.get((r["scenario"], int(r["seed"])), (None, "no report")))])
+                     f"{r['seconds']:.1f}", *[f"{secs[s]:.1f}" if s in secs else "" for s in stages]])
     parts.append('<div style="overflow-x:auto">' + _table(
-        ["scenario", "seed", "verdict", "formulas", "plan cost", "seconds", *stages, "run report"], rows,
-        num=[1, 4, 5, *range(6, 6 + len(stages))]) + "</div>")
+        ["scenario", "seed", "verdict", "run report", "formulas", "plan cost", "seconds", *stages], rows,
+        num=[1, 5, 6, *range(7, 7 + len(stages))]) + "</div>")
 
     parts.append("<h2>Time per stage</h2>")
     rows = [[f"<code>{_e(s)}</code>", f"{t['total']:.1f}", f"{t['mean']:.1f}", f"{t['max']:.1f}", _e(t["runs"])]
