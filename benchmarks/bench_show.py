@@ -43,10 +43,10 @@ def parquet_file(data: Path, artifact: str) -> Path:
     from knoxel.store import Store
 
     store = Store(data)
-    files = sorted(store.version_dir(store.current(artifact)).glob("*.parquet"))
-    if not files:
-        sys.exit(f"{artifact} in {data}: no Parquet file (a JSON artifact?); pick a table artifact")
-    return files[0]
+    path = store.file(store.current(artifact))
+    if path.suffix != ".parquet":
+        sys.exit(f"{artifact} in {data}: {path.name} is no Parquet file; pick a table artifact")
+    return path
 
 
 def make_data(tmp: Path) -> Path:

@@ -263,9 +263,8 @@ class Store:
             raise ArtifactError(f"{ref}: manifest unreadable: {e}") from None
 
     # -- reading ------------------------------------------------------------------------
-    def load(self, ref: ArtifactRef, verify: bool = True) -> Any:
-        """The artifact's data; checksum verified and tables validated against their schema."""
-        entry = self.catalog[ref.name]
+    def verified_file(self, ref: ArtifactRef, verify: bool = True) -> Path:
+        """The artifact's file, there and (with ``verify``) matching its manifest's checksum."""
         path = self.file(ref)
         if not path.is_file():
             raise InputError(f"{ref}: file {path} is missing")
@@ -274,7 +273,30 @@ class Store:
             actual = _sha256(path)
             if expected != actual:
                 raise ArtifactError(f"{ref}: checksum mismatch in {path} (the file is damaged; "
-                                    f"rerun stage {entry.stage} to write a new version)")
+                                    f"rerun stage {self.catalog[ref.name].stage} to write a new version)")
+        return path
+
+    def peek(self, ref: ArtifactRef) -> Any:
+        """The artifact's data for a viewer (`knoxel show`): checksum verified, read with pandas
+        (Parquet), json or as text, without Kedro's dataset classes or the schema's validation on
+        read, whose imports (SQLAlchemy, Dask through pandera) cost seconds. ``load`` for all else."""
+        entry = self.catalog[ref.name]
+        kind = entry.kedro["type"]
+        if kind not in ("pandas.ParquetDataset", "json.JSONDataset", "text.TextDataset"):
+            return self.load(ref)
+        path = self.verified_file(ref)
+        if kind == "pandas.ParquetDataset":
+            import pandas as pd
+
+            return pd.read_parquet(path, **entry.kedro.get("load_args", {}))
+        if kind == "json.JSONDataset":
+            return json.loads(path.read_text(encoding="utf-8"))
+        return path.read_text(encoding="utf-8")
+
+    def load(self, ref: ArtifactRef, verify: bool = True) -> Any:
+        """The artifact's data; checksum verified and tables validated against their schema."""
+        entry = self.catalog[ref.name]
+        self.verified_file(ref, verify)
         data = self._kedro(entry, self.root, load_version=ref.version).load(ref.name)
         if entry.is_table:
             data = self._validate(entry, data, f"{ref} (on read)")

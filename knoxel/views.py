@@ -61,7 +61,7 @@ def _records(df: pd.DataFrame) -> list[dict[str, Any]]:
 
 def generic(store: Store, ref: ArtifactRef) -> View:
     entry = store.catalog[ref.name]
-    data = store.load(ref)
+    data = store.peek(ref)
     title = f"{ref}  ({entry.description})"
     if isinstance(data, pd.DataFrame):
         return View(title, _records(data), list(data.columns), note=f"{len(data)} rows")
@@ -79,13 +79,13 @@ def formulas_for(store: Store, concepts: ArtifactRef) -> dict[int, str]:
     for v in reversed(store.versions("goals")):
         g = ArtifactRef(name="goals", version=v)
         if store.manifest(g).get("inputs", {}).get("concepts") == concepts.version:
-            df = store.load(g)
+            df = store.peek(g)
             return {int(r.concept_id): r.formula for r in df.itertuples()}
     return {}
 
 
 def concepts(store: Store, ref: ArtifactRef) -> View:
-    df = store.load(ref)
+    df = store.peek(ref)
     formulas = formulas_for(store, ref)
     recs = [
         {
@@ -102,7 +102,7 @@ def concepts(store: Store, ref: ArtifactRef) -> View:
 
 
 def outcome(store: Store, ref: ArtifactRef) -> View:
-    return View(f"{ref}  outcome of the reproduction", store.load(ref))
+    return View(f"{ref}  outcome of the reproduction", store.peek(ref))
 
 
 def summary(store: Store, trace, expect=None) -> View:
@@ -112,7 +112,7 @@ def summary(store: Store, trace, expect=None) -> View:
     """
     learned = concepts(store, trace.refs["concepts"]).records if "concepts" in trace.refs else []
     recs = [{"concept": c["words"], "relation": c["relation"], "formula": c["formula"] or "-"} for c in learned]
-    result = store.load(trace.refs["outcome"]) if "outcome" in trace.refs else {}
+    result = store.peek(trace.refs["outcome"]) if "outcome" in trace.refs else {}
     lines = []
     if result:
         lines.append(f"plan: {result.get('plan_length')} steps, cost {result.get('plan_cost'):g} ({result.get('planner')}"
@@ -136,7 +136,7 @@ def sweep_versions(store: Store, upto: str | None = None):
     out = []
     for v in store.versions("sweep"):
         ref = ArtifactRef(name="sweep", version=v)
-        out.append(SweepVersion(v, store.manifest(ref).get("created", ""), store.load(ref)))
+        out.append(SweepVersion(v, store.manifest(ref).get("created", ""), store.peek(ref)))
         if v == upto:
             break
     return out
