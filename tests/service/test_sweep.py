@@ -27,6 +27,11 @@ def test_sequential_sweep_runs_judges_and_writes_the_sweep_artifact(sequential_s
     s = sequential_sweep
     assert s.proc.returncode == 0, s.proc.stderr + s.proc.stdout[-3000:]
     assert "experiment1: 2/2 passed" in s.proc.stdout, s.proc.stdout
+    # each run says it ended, in order, before the table (issue 22: "run k of N")
+    said = [ln for ln in s.proc.stdout.splitlines() if ln.startswith("run ")]
+    assert [ln.split(":")[0] + ":" + ln.split(":")[1] for ln in said] == [
+        "run 1 of 2: experiment1 seed 1", "run 2 of 2: experiment1 seed 2"], said
+    assert all(ln.split(": ")[2].startswith("PASS") for ln in said), said
     df = s.table
     assert list(df.columns) == COLUMNS and list(df.seed) == [1, 2]
     assert df.passed.all() and (df.error == "").all(), df.to_dict("records")
