@@ -155,6 +155,15 @@ def free_spot(scene: pd.DataFrame, desks: Mapping[str, Desk], desk: str, obj: st
     return best
 
 
+def _miscalibrated(scene: pd.DataFrame, offset: Sequence[float] | None) -> pd.DataFrame:
+    """The scene as a camera whose calibration is off by ``offset`` (m) sees it (an injected fault)."""
+    if offset is None:
+        return scene
+    shifted = scene.copy()
+    shifted[["x", "y", "z"]] = shifted[["x", "y", "z"]].to_numpy(dtype=float) + np.asarray(offset, dtype=float)
+    return shifted
+
+
 class _Executor:
     def __init__(self, body: Body, replan: Replan, params: ExecParams, sigma: float, seed: int, fps: float):
         self.body, self.replan = body, replan
@@ -175,7 +184,8 @@ class _Executor:
             self.body.park()
         self.looks += 1
         seed = derive_seed(self.seed, "execute", "look", self.looks)
-        self.scene = self.body.look(self.sigma, seed, self.params.n_frames, self.fps, colours=colours)
+        self.scene = _miscalibrated(self.body.look(self.sigma, seed, self.params.n_frames, self.fps, colours=colours),
+                                    self.params.fault_camera_offset)
         return self.scene
 
     def _rows(self, scene: pd.DataFrame) -> dict[str, pd.Series]:

@@ -12,6 +12,11 @@ class ExecParams(BaseModel):
     step of the *first* plan (a ``place-*`` step; if the step is another action, the first
     ``place-*`` step after it) the grasp is released at ``fault_fraction`` of the carry, and
     the object falls through the physics (``Robot.place_*(drop_at_fraction=...)``).
+    ``fault_camera_offset`` injects a perception error that the physics acts on: every look of
+    the learning robot sees every object shifted by that offset, as a camera whose extrinsic
+    calibration is off would. Relations between objects look right; a place of the desk (an
+    ``at`` goal) is reached in the shifted frame, so the robot sees the goal holding where, by
+    the simulator's truth, the object stands the offset away (a run the truth must fail).
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -23,6 +28,11 @@ class ExecParams(BaseModel):
         description="index of the first plan's step at which the carried object is dropped mid-carry (None: no fault)",
     )
     fault_fraction: float = Field(0.5, ge=0.0, le=1.0, description="fraction of the carry above the desk at which it is dropped")
+    fault_camera_offset: tuple[float, float, float] | None = Field(
+        None,
+        description="injected perception fault: a miscalibrated camera, this [dx, dy, dz] (m) added to every position "
+        "the learning robot perceives while it executes (None: no fault)",
+    )
     settle_time: float = Field(
         3.0, ge=0, description="longest wait for everything to come to rest before looking again after a failure (s)",
     )
