@@ -80,3 +80,45 @@ def test_the_failure_line_says_which_judgement_disagreed():
     assert "does not see it holding" in line and "by the simulator's truth it holds" in line
     line = goal_failure({"goal_satisfied": False, "goal_satisfied_truth": False, "replans": 0})
     assert "does not hold either" in line
+
+
+# An injected perception fault (ExecParams.fault_camera_offset): the learning robot's camera is
+# 3.5 cm off along x while it executes. It grasps the object where it sees it and puts it down
+# where it sees the place, so by its own eyes the object stands at the place; by the simulator's
+# truth it stands 3.5 cm away, beyond the `at` relation's 3 cm. With the camera of today (true
+# centres plus noise) no real scene gives that run for sure: perception and truth differ by noise.
+FAULT = ("--set", "execution.fault_camera_offset=[0.035, 0, 0]")
+PERCEPTION_ERROR = "goal not reached: it holds as perceived but not by the simulator's truth: a perception error"
+
+
+@pytest.fixture(scope="module")
+def fooled(tmp_path_factory, prefect_server):
+    root = tmp_path_factory.mktemp("fooled")
+    r = knoxel_cli("run", SCENARIOS / "place.yaml", "--data", root / "place", *FAULT)
+    return root, r
+
+
+def test_a_run_perception_passes_and_the_truth_fails_exits_1(fooled):
+    root, r = fooled
+    store = Store(root / "place")
+    outcome = store.load(store.current("outcome"))
+    assert outcome["goal_satisfied"] is True and outcome["goal_satisfied_truth"] is False, outcome
+    assert r.returncode == 1, r.stderr + r.stdout[-3000:]
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"knoxel: {PERCEPTION_ERROR}"), r.stderr
+    assert "FAIL by the judging rule: goal_satisfied_truth" in r.stdout
+
+
+def test_demo_and_sweeps_fail_it_too(fooled):
+    from flows.sweep import judge_run
+    from knoxel.sweep import progress_line
+    from knoxel.tasks import RunSpec
+
+    root, _ = fooled
+    d = knoxel_cli("demo", SCENARIOS / "place.yaml", "--data", root, *FAULT)  # every stage cached
+    assert d.returncode == 1 and PERCEPTION_ERROR in d.stderr, d.stderr
+    spec = RunSpec(scenario_path=str(SCENARIOS / "place.yaml"), data_dir=str(root / "place"),
+                   overrides={"execution.fault_camera_offset": [0.035, 0, 0]})
+    row = judge_run(spec, "place", None, "", 1.0, records_before=0)
+    assert row["goal_satisfied"] and not row["goal_satisfied_truth"] and not row["passed"] and not row["error"], row
+    assert "FAIL (not: goal_satisfied_truth" in progress_line(1, 1, row)
