@@ -210,6 +210,7 @@ def test_show_sweep_json_gives_the_numbers(sweeps):
 def report(sweeps) -> Path:
     r = knoxel_cli("report", "--data", sweeps.data, "--no-movies", timeout=900)
     assert r.returncode == 0, r.stderr + r.stdout[-2000:]
+    assert "Warning" not in r.stderr, r.stderr  # matplotlib's date axis warned of one sweep's zero span
     path = Path(r.stdout.strip().splitlines()[-1])
     assert path == (sweeps.data / "report.html").resolve() and path.is_file()
     return path
