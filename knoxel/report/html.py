@@ -34,7 +34,7 @@ td.num { text-align: right; font-variant-numeric: tabular-nums; }
 code, pre { font-family: "DejaVu Sans Mono", Menlo, Consolas, monospace; font-size: 12.5px; }
 pre { background: #1d2330; color: #e8ecf3; padding: 8px 10px; border-radius: 6px; overflow-x: auto;
       margin: 4px 0 10px; white-space: pre-wrap; }
-.state-Completed { color: var(--ok); font-weight: 600; } .state-Cached { color: #1d5fa8; font-weight: 600; }
+.state-Completed { color: var(--ok); font-weight: 600; } .state-Cached, .state-Stored { color: #1d5fa8; font-weight: 600; }
 .state-Failed { color: var(--bad); font-weight: 600; } .state-Skipped, .state-missing { color: var(--warn); }
 .missing { border: 1px dashed var(--warn); color: var(--warn); background: #fffbeb; padding: 8px 12px;
            border-radius: 6px; margin: 6px 0 12px; font-size: 13.5px; }

@@ -64,7 +64,7 @@ def _json(v: Any) -> Any:
 @dataclass
 class Stage:
     stage: str
-    state: str          # Completed | Cached | Failed | Skipped | missing
+    state: str          # Completed | Cached | Stored (before `run --from`) | Failed | Skipped | missing
     seconds: float | None = None
     message: str = ""
 
