@@ -26,6 +26,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 out = Console(width=None if sys.stdout.isatty() else 200)
 err = Console(stderr=True)
 
+
 def _version(value: bool) -> None:
     if value:
         from importlib.metadata import version
