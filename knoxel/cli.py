@@ -180,8 +180,15 @@ def _print_verdict(spec, trace) -> None:
     docs/scenarios.md's judging rule when the scenario has an ``expect`` block."""
     from knoxel import views
 
-    if "outcome" in trace.refs:
-        views.summary(spec.store, trace, spec.scenario.reproduction.expect).print(out)
+    if "outcome" not in trace.refs:
+        return
+    expect = spec.scenario.reproduction.expect
+    runs = spec.store.runs()
+    mine = runs[-1] if runs and runs[-1].get("artifacts") == {k: v.version for k, v in trace.refs.items()} else {}
+    if mine.get("summary"):  # the facts the flow kept in its run record: a warm run reads no table
+        views.summary_of_facts(mine["summary"], expect).print(out)
+    else:
+        views.summary(spec.store, trace, expect).print(out)
 
 
 @app.command()

@@ -6,11 +6,13 @@ The forms of `knoxel show concepts --json` and `knoxel show outcome --json` are 
 
 from __future__ import annotations
 
+# pandas is imported where a table is read, not here: `knoxel run` prints its verdict through this
+# module from the run record's facts, and a warm run imports no table library.
+
 import json
 from dataclasses import dataclass, field
 from typing import Any
 
-import pandas as pd
 from rich.console import Console
 from rich.table import Table
 
@@ -55,7 +57,7 @@ def _cell(v: Any) -> str:
     return "" if v is None else str(v)
 
 
-def _records(df: pd.DataFrame) -> list[dict[str, Any]]:
+def _records(df) -> list[dict[str, Any]]:
     return json.loads(df.to_json(orient="records", date_format="iso"))
 
 
@@ -63,6 +65,8 @@ def generic(store: Store, ref: ArtifactRef) -> View:
     entry = store.catalog[ref.name]
     data = store.peek(ref)
     title = f"{ref}  ({entry.description})"
+    import pandas as pd
+
     if isinstance(data, pd.DataFrame):
         return View(title, _records(data), list(data.columns), note=f"{len(data)} rows")
     if isinstance(data, dict):
@@ -111,8 +115,19 @@ def summary(store: Store, trace, expect=None) -> View:
     With ``expect`` (the scenario's evaluation block) the run is also judged by the rule of docs/scenarios.md.
     """
     learned = concepts(store, trace.refs["concepts"]).records if "concepts" in trace.refs else []
-    recs = [{"concept": c["words"], "relation": c["relation"], "formula": c["formula"] or "-"} for c in learned]
     result = store.peek(trace.refs["outcome"]) if "outcome" in trace.refs else {}
+    return summary_view(learned, result, expect)
+
+
+def summary_of_facts(facts: dict[str, Any], expect=None) -> View:
+    """The same summary from a run record's facts (``RunSummary.facts()``): no table is read."""
+    data = json.loads(facts["facts"])
+    return summary_view(data["concepts"], data["outcome"] or {}, expect)
+
+
+def summary_view(learned: list[dict[str, Any]], result: dict[str, Any], expect=None) -> View:
+    """The summary of learned concepts (words, relation, source, target, formula) and an outcome."""
+    recs = [{"concept": c["words"], "relation": c["relation"], "formula": c["formula"] or "-"} for c in learned]
     lines = []
     if result:
         lines.append(f"plan: {result.get('plan_length')} steps, cost {result.get('plan_cost'):g} ({result.get('planner')}"

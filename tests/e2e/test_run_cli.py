@@ -118,7 +118,7 @@ def test_demo_and_sweeps_fail_it_too(fooled):
     d = knoxel_cli("demo", SCENARIOS / "place.yaml", "--data", root, *FAULT)  # every stage cached
     assert d.returncode == 1 and PERCEPTION_ERROR in d.stderr, d.stderr
     spec = RunSpec(scenario_path=str(SCENARIOS / "place.yaml"), data_dir=str(root / "place"),
-                   overrides={"execution.fault_camera_offset": [0.035, 0, 0]})
+                   overrides={"execution.fault_camera_offset": [0.035, 0, 0]}, seed=5)  # place.yaml's seed
     row = judge_run(spec, "place", None, "", 1.0, records_before=0)
     assert row["goal_satisfied"] and not row["goal_satisfied_truth"] and not row["passed"] and not row["error"], row
     assert "FAIL (not: goal_satisfied_truth" in progress_line(1, 1, row)
