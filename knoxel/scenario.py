@@ -368,7 +368,9 @@ def _unknown_key(loc: tuple[Any, ...]) -> str:
     """"unknown key `x`", and the closest known key at that place when one is close (difflib)."""
     key = loc[-1]
     close = difflib.get_close_matches(str(key), known_keys(loc[:-1]), n=1, cutoff=CLOSE)
-    return f"unknown key `{key}`" + (f"; did you mean `{close[0]}`?" if close else "")
+    # a key with odd characters (a line break) is quoted, as in the key path: the error stays one line
+    shown = key if isinstance(key, str) and re.fullmatch(r"[A-Za-z0-9_-]+", key) else repr(key)
+    return f"unknown key `{shown}`" + (f"; did you mean `{close[0]}`?" if close else "")
 
 
 def _first_error(err: ValidationError) -> tuple[str, str]:
