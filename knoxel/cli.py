@@ -161,7 +161,7 @@ def _check_goal(spec, trace) -> None:
     ref = trace.refs.get("outcome")
     if ref is None:
         return
-    why = goal_failure(spec.store.load(ref))
+    why = goal_failure(spec.store.peek(ref))
     if why is not None:
         raise GoalNotReached(f"{why}; artifacts kept in {spec.data_dir}")
 
@@ -202,9 +202,9 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
     try:
         from knoxel.tasks import ORDER
 
-        for flag, name in (("--until", until), ("--from", start)):
+        for opt, name in (("--until", until), ("--from", start)):
             if name is not None and name not in ORDER:
-                raise InputError(f"{flag} {name}: unknown stage; stages: {', '.join(ORDER)}")
+                raise InputError(f"{opt} {name}: unknown stage; stages: {', '.join(ORDER)}")
         if start is not None and until is not None and ORDER.index(until) < ORDER.index(start):
             raise InputError(f"--until {until} comes before --from {start}: nothing would run")
         spec = _spec(scenario, data, set_)
