@@ -1,16 +1,18 @@
 """How artifacts read to a person (tables) and to a program (JSON records).
 
 The forms of `knoxel show concepts --json` and `knoxel show outcome --json` are a contract
-(SCENARIOS.md, "What a run must show").
+(docs/scenarios.md, "What a run shows").
 """
 
 from __future__ import annotations
+
+# pandas is imported where a table is read, not here: `knoxel run` prints its verdict through this
+# module from the run record's facts, and a warm run imports no table library.
 
 import json
 from dataclasses import dataclass, field
 from typing import Any
 
-import pandas as pd
 from rich.console import Console
 from rich.table import Table
 
@@ -55,14 +57,16 @@ def _cell(v: Any) -> str:
     return "" if v is None else str(v)
 
 
-def _records(df: pd.DataFrame) -> list[dict[str, Any]]:
+def _records(df) -> list[dict[str, Any]]:
     return json.loads(df.to_json(orient="records", date_format="iso"))
 
 
 def generic(store: Store, ref: ArtifactRef) -> View:
     entry = store.catalog[ref.name]
-    data = store.load(ref)
+    data = store.peek(ref)
     title = f"{ref}  ({entry.description})"
+    import pandas as pd
+
     if isinstance(data, pd.DataFrame):
         return View(title, _records(data), list(data.columns), note=f"{len(data)} rows")
     if isinstance(data, dict):
@@ -79,13 +83,13 @@ def formulas_for(store: Store, concepts: ArtifactRef) -> dict[int, str]:
     for v in reversed(store.versions("goals")):
         g = ArtifactRef(name="goals", version=v)
         if store.manifest(g).get("inputs", {}).get("concepts") == concepts.version:
-            df = store.load(g)
+            df = store.peek(g)
             return {int(r.concept_id): r.formula for r in df.itertuples()}
     return {}
 
 
 def concepts(store: Store, ref: ArtifactRef) -> View:
-    df = store.load(ref)
+    df = store.peek(ref)
     formulas = formulas_for(store, ref)
     recs = [
         {
@@ -102,17 +106,28 @@ def concepts(store: Store, ref: ArtifactRef) -> View:
 
 
 def outcome(store: Store, ref: ArtifactRef) -> View:
-    return View(f"{ref}  outcome of the reproduction", store.load(ref))
+    return View(f"{ref}  outcome of the reproduction", store.peek(ref))
 
 
 def summary(store: Store, trace, expect=None) -> View:
     """The per-scenario summary `knoxel demo` prints: concepts, formula, plan, goal, verdict.
 
-    With ``expect`` (the scenario's evaluation block) the run is also judged by SCENARIOS.md.
+    With ``expect`` (the scenario's evaluation block) the run is also judged by the rule of docs/scenarios.md.
     """
     learned = concepts(store, trace.refs["concepts"]).records if "concepts" in trace.refs else []
+    result = store.peek(trace.refs["outcome"]) if "outcome" in trace.refs else {}
+    return summary_view(learned, result, expect)
+
+
+def summary_of_facts(facts: dict[str, Any], expect=None) -> View:
+    """The same summary from a run record's facts (``RunSummary.facts()``): no table is read."""
+    data = json.loads(facts["facts"])
+    return summary_view(data["concepts"], data["outcome"] or {}, expect)
+
+
+def summary_view(learned: list[dict[str, Any]], result: dict[str, Any], expect=None) -> View:
+    """The summary of learned concepts (words, relation, source, target, formula) and an outcome."""
     recs = [{"concept": c["words"], "relation": c["relation"], "formula": c["formula"] or "-"} for c in learned]
-    result = store.load(trace.refs["outcome"]) if "outcome" in trace.refs else {}
     lines = []
     if result:
         lines.append(f"plan: {result.get('plan_length')} steps, cost {result.get('plan_cost'):g} ({result.get('planner')}"
@@ -124,7 +139,7 @@ def summary(store: Store, trace, expect=None) -> View:
 
         verdict = judge(learned, result, expect)
         failed = [k for k, v in verdict.items() if k != "passed" and not v]
-        lines.append("PASS by the judging rule of SCENARIOS.md" if verdict["passed"]
+        lines.append("PASS by the judging rule of docs/scenarios.md" if verdict["passed"]
                      else f"FAIL by the judging rule: {', '.join(failed)}")
     return View("summary", recs, ["concept", "relation", "formula"], note="\n".join(lines))
 
@@ -136,7 +151,7 @@ def sweep_versions(store: Store, upto: str | None = None):
     out = []
     for v in store.versions("sweep"):
         ref = ArtifactRef(name="sweep", version=v)
-        out.append(SweepVersion(v, store.manifest(ref).get("created", ""), store.load(ref)))
+        out.append(SweepVersion(v, store.manifest(ref).get("created", ""), store.peek(ref)))
         if v == upto:
             break
     return out
