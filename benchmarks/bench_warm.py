@@ -54,6 +54,8 @@ def measure(scenario: str = "experiment1", repeat: int = 3) -> dict:
         bare = statistics.median(_timed([str(BIN / "python"), "-c", "import prefect"], env) for _ in range(repeat))
         first = _timed([*knoxel, "run", sc, "--data", data], env)
         warm = statistics.median(_timed([*knoxel, "run", sc, "--data", data], env) for _ in range(repeat))
+        api = [str(BIN / "python"), "-c", f"import knoxel; knoxel.run({sc!r}, data={data!r})"]
+        api_warm = statistics.median(_timed(api, env) for _ in range(repeat))
         stage_walls, stage_own = [], []
         for value in STAGE_VALUES[:repeat]:
             stage_walls.append(_timed([*knoxel, "stage", "concepts", sc, "--data", data,
@@ -65,7 +67,7 @@ def measure(scenario: str = "experiment1", repeat: int = 3) -> dict:
     bare = min(bare, bare_again)  # the quieter of the two baselines, measured before and after
     stage_wall = statistics.median(stage_walls)
     own = statistics.median(stage_own)
-    return dict(bare=bare, first=first, warm=warm, ratio=warm / bare, stage_wall=stage_wall, stage_own=own,
+    return dict(bare=bare, first=first, warm=warm, ratio=warm / bare, api_warm=api_warm, stage_wall=stage_wall, stage_own=own,
                 stage_ratio=(stage_wall - own) / bare, load=os.getloadavg()[0])
 
 
@@ -75,6 +77,8 @@ def rows(m: dict, scenario: str = "experiment1") -> list[list[str]]:
         ["warm run (shared server)", f"first `knoxel run {scenario}` (starts the server)", f"{m['first']:.1f}", "s wall, cold data dir"],
         ["warm run (shared server)", f"`knoxel run {scenario}`, nothing changed",
          f"{m['warm']:.2f} = {m['ratio']:.1f}x bare", f"target <= {TARGET_RATIO:g}x bare import"],
+        ["warm run (shared server)", f"`knoxel.run({scenario!r})` from Python, nothing changed",
+         f"{m['api_warm']:.2f} = {m['api_warm'] / m['warm']:.2f}x the command", "target <= 1.1x the command line"],
         ["warm run (shared server)", "`knoxel stage concepts`, a parameter changed",
          f"{m['stage_wall']:.2f} (stage {m['stage_own']:.2f}) = {m['stage_ratio']:.1f}x bare + stage",
          f"target <= {TARGET_RATIO:g}x bare + the stage's own time"],
@@ -90,6 +94,9 @@ def target_rows(m: dict) -> list[list[str]]:
         ["warm `knoxel run experiment1`, every stage Cached (wall)",
          f"{m['warm']:.2f} s = {m['ratio']:.1f}x bare `import prefect` ({m['bare']:.2f} s, same run)",
          f"<= {TARGET_RATIO:g}x bare = {limit:.2f} s", "yes" if m["warm"] <= limit else "no"],
+        ["warm `knoxel.run(\"experiment1\")` from Python (wall)",
+         f"{m['api_warm']:.2f} s = {m['api_warm'] / m['warm']:.2f}x the command line",
+         "<= 1.1x the command line", "yes" if m["api_warm"] <= 1.1 * m["warm"] else "no"],
         ["`knoxel stage concepts` alone, a parameter changed (wall)",
          f"{m['stage_wall']:.2f} s (stage's own {m['stage_own']:.2f} s) = {m['stage_ratio']:.1f}x bare + stage",
          f"<= {TARGET_RATIO:g}x bare + stage = {stage_limit:.2f} s", "yes" if m["stage_wall"] <= stage_limit else "no"],

@@ -188,7 +188,11 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
 @app.command()
 def versions(artifact: str = typer.Argument(..., help="artifact name (see `knoxel artifacts`)"),
              data: Path = DATA, debug: bool = DEBUG) -> None:
-    """One line per version of ARTIFACT: version, stage, rows, created."""
+    """One line per version of ARTIFACT, oldest first: version, stage, rows, parameters; `[current]` marks one.
+
+    The current version is the one the most recent run or single stage used or made (what
+    `show`, `stage` and the Python API read by default), which after a rerun that found an
+    earlier result need not be the newest on disk."""
     try:
         from knoxel.store import ArtifactRef, Store
 
@@ -197,10 +201,12 @@ def versions(artifact: str = typer.Argument(..., help="artifact name (see `knoxe
         vs = store.versions(artifact)
         if not vs:
             raise InputError(f"no version of {artifact!r} in {Path(data).resolve()}")
+        current = store.current(artifact).version
         for v in vs:
             m = store.manifest(ArtifactRef(name=artifact, version=v))
             rows = "" if m.get("rows") is None else f"{m['rows']} rows"
-            print(f"{v}  {m.get('stage', '')}  {rows}  params={_short(m.get('params'))}")
+            mark = "  [current]" if v == current else ""
+            print(f"{v}  {m.get('stage', '')}  {rows}  params={_short(m.get('params'))}{mark}")
     except (KnoxelError, Exception) as e:  # noqa: BLE001
         _fail(e, debug)
 

@@ -1,0 +1,93 @@
+"""The Python API and its example notebook, on a real run (simulator, planners, Prefect server).
+
+What the API returns is checked against the data dir read without knoxel: the run record's
+versions and plain pandas on the Parquet files, and json on the outcome file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import nbformat
+import pandas as pd
+import pytest
+from nbclient import NotebookClient
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def notebook_run(tmp_path_factory, prefect_server):
+    data = tmp_path_factory.mktemp("api") / "e1"
+    nb = nbformat.read(ROOT / "examples" / "api.ipynb", as_version=4)
+    os.environ["KNOXEL_EXAMPLE_DATA"] = str(data)
+    try:
+        NotebookClient(nb, timeout=900, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}}).execute()
+    finally:
+        os.environ.pop("KNOXEL_EXAMPLE_DATA", None)
+    return nb, data
+
+
+def _current(data: Path, name: str) -> Path:
+    """The version the newest run record names, found without knoxel's store."""
+    records = sorted((data / "runs").glob("*.json"))
+    version = json.loads(records[-1].read_text())["artifacts"][name]
+    folder = data / f"{name}.parquet" / version
+    return next(folder.glob(f"{name}.parquet"))
+
+
+def test_notebook_runs_and_prints_nothing_of_its_own(notebook_run):
+    nb, _ = notebook_run
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(not any(o.get("output_type") == "error" for o in c.outputs) for c in code)
+    run_cell = code[0]
+    # the run cell shows its value (the stage table) and no printed or logged stream
+    assert not [o for o in run_cell.outputs if o.get("output_type") == "stream"], run_cell.outputs
+    assert "simulate" in run_cell.outputs[-1]["data"]["text/plain"]
+
+
+def test_run_result_matches_the_data_dir(notebook_run, prefect_server):
+    import knoxel
+
+    _, data = notebook_run
+    result = knoxel.run("experiment1", data=data)  # the notebook's run again: every stage Cached
+    assert set(result.stages["state"]) == {"Cached"}
+    pd.testing.assert_frame_equal(result.concepts.reset_index(drop=True),
+                                  pd.read_parquet(_current(data, "concepts")).reset_index(drop=True))
+    pd.testing.assert_frame_equal(result.plan.reset_index(drop=True),
+                                  pd.read_parquet(_current(data, "plan")).reset_index(drop=True))
+    records = sorted((data / "runs").glob("*.json"))
+    version = json.loads(records[-1].read_text())["artifacts"]["outcome"]
+    raw = json.loads(next((data / "outcome.json" / version).glob("outcome.json")).read_text())
+    assert result.outcome.goal_satisfied == raw["goal_satisfied"]
+    assert result.outcome.goal_satisfied_truth == raw["goal_satisfied_truth"]
+    assert result.outcome.plan_cost == raw["plan_cost"] and result.outcome.plan_length == len(result.plan)
+    assert result.passed == (raw["goal_satisfied"] and raw["goal_satisfied_truth"])
+
+
+def test_load_and_kedro_catalog_read_the_current_versions(notebook_run):
+    import knoxel
+
+    _, data = notebook_run
+    d = knoxel.load(data)
+    expected = pd.read_parquet(_current(data, "knoxels"))
+    pd.testing.assert_frame_equal(d["knoxels"].reset_index(drop=True), expected.reset_index(drop=True))
+    catalog = knoxel.kedro_catalog(data)
+    pd.testing.assert_frame_equal(catalog.load("knoxels").reset_index(drop=True), expected.reset_index(drop=True))
+    # an older version by name, the same way
+    first = d.versions("frames")[0]
+    assert len(d.read("frames", first)) == len(pd.read_parquet(next((data / "frames.parquet" / first).glob("*.parquet"))))
+
+
+def test_bad_input_is_one_error_and_writes_nothing(tmp_path):
+    import knoxel
+    from knoxel.errors import KnoxelError
+
+    with pytest.raises(KnoxelError) as e:
+        knoxel.run("experiment1", data=tmp_path / "d", overrides={"learn.no_such_parameter": 1})
+    assert "no_such_parameter" in str(e.value)
+    assert not (tmp_path / "d").exists()
