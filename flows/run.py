@@ -21,7 +21,23 @@ def _finish(trace: Trace, summary=None) -> Trace:
     return trace
 
 
-@flow(name="knoxel-run", log_prints=False)
+def _run_name() -> str:
+    """A flow run's name in Prefect's UI: the scenario and seed (``experiment1-seed1``)."""
+    from prefect.runtime import flow_run
+
+    spec = flow_run.parameters["spec"]
+    spec = spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)
+    seed = spec.seed if spec.seed is not None else spec.scenario.seed
+    return f"{spec.scenario.name}-seed{seed}"
+
+
+def _stage_run_name() -> str:
+    from prefect.runtime import flow_run
+
+    return f"{_run_name()}-{flow_run.parameters['name']}"
+
+
+@flow(name="knoxel-run", log_prints=False, flow_run_name=_run_name)
 def run(spec: RunSpec, until: str | None = None) -> Trace:
     """The whole chain; with ``until``, stop after that stage."""
     trace = Trace(spec, until=until)
@@ -36,7 +52,7 @@ def run(spec: RunSpec, until: str | None = None) -> Trace:
     return trace
 
 
-@flow(name="knoxel-stage", log_prints=False)
+@flow(name="knoxel-stage", log_prints=False, flow_run_name=_stage_run_name)
 def stage(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
     """Run one stage on stored inputs: the pinned versions, else those of the latest run."""
     store = spec.store

@@ -62,6 +62,9 @@ def main(argv=None) -> int:
     os.environ.pop("PREFECT_API_URL", None)  # this process is the server, not a client of one
     os.environ["PREFECT_SERVER_UI_ENABLED"] = "true"  # every run stays visible in Prefect's UI
     os.environ["PREFECT_UI_ENABLED"] = "true"
+    # The UI is a page that calls the API from the browser: without this it calls Prefect's default
+    # port (4200), not this server's, and shows "Can't connect to Server API".
+    os.environ["PREFECT_UI_API_URL"] = f"http://127.0.0.1:{args.port}/api"
     files = Files(args.home)
 
     import uvicorn

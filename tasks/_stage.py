@@ -221,6 +221,7 @@ def prefect_task(stage: Stage):
     return task(
         body,
         name=stage.name,
+        task_run_name=stage.name,  # the UI shows the stage, not a generated "camera-a1b"
         cache_key_fn=cache_key_fn,
         persist_result=True,
         retries=0,
