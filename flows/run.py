@@ -21,6 +21,22 @@ def _finish(trace: Trace, summary=None) -> Trace:
     return trace
 
 
+def _run_name() -> str:
+    """A flow run's name in Prefect's UI: the scenario and seed (``experiment1-seed1``)."""
+    from prefect.runtime import flow_run
+
+    spec = flow_run.parameters["spec"]
+    spec = spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)
+    seed = spec.seed if spec.seed is not None else spec.scenario.seed
+    return f"{spec.scenario.name}-seed{seed}"
+
+
+def _stage_run_name() -> str:
+    from prefect.runtime import flow_run
+
+    return f"{_run_name()}-{flow_run.parameters['name']}"
+
+
 def stored_before(store, start: str) -> dict[str, ArtifactRef]:
     """The current version of every artifact a stage before ``start`` wrote; a missing one is an
     ``InputError`` naming it (nothing has run yet)."""
@@ -28,7 +44,7 @@ def stored_before(store, start: str) -> dict[str, ArtifactRef]:
     return {art: store.current(art) for name in before for art in STAGES[name].outputs}
 
 
-@flow(name="knoxel-run", log_prints=False)
+@flow(name="knoxel-run", log_prints=False, flow_run_name=_run_name)
 def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Trace:
     """The whole chain; with ``until``, stop after that stage; with ``start``, run from that stage on,
     each earlier stage's outputs the versions the data dir's latest run used (``Store.current``)."""
@@ -45,7 +61,7 @@ def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Tr
     return trace
 
 
-@flow(name="knoxel-stage", log_prints=False)
+@flow(name="knoxel-stage", log_prints=False, flow_run_name=_stage_run_name)
 def stage(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
     """Run one stage on stored inputs: the pinned versions, else those of the latest run."""
     store = spec.store
