@@ -252,19 +252,47 @@ def reserved_names() -> set[str]:
     return {n.lower() for n in names}
 
 
-def new_problem(model: WorldModel, name: str, actions: Iterable[str] | None = None) -> ups.Problem:
-    """An empty problem holding the model's fluents, actions (all, or those named) and the total-cost metric."""
+def with_supertypes(model: WorldModel, names: Iterable[str]) -> set[str]:
+    """The named types of ``model`` and every type above them."""
+    out: set[str] = set()
+    for n in names:
+        t = model.types[n]
+        while t is not None:
+            out.add(t.name)
+            t = t.father
+    return out
+
+
+def _over(signature, types: set[str] | None) -> bool:
+    """Every parameter of the signature ranges over one of ``types`` (all, when None)."""
+    return types is None or all(p.type.name in types for p in signature)
+
+
+def new_problem(model: WorldModel, name: str, actions: Iterable[str] | None = None,
+                types: Iterable[str] | None = None) -> ups.Problem:
+    """An empty problem holding the model's fluents, actions (all, or those named) and the total-cost metric.
+
+    ``types`` (default: all): the types the problem can use, with their supertypes
+    (``with_supertypes``); a fluent or action with a parameter of another type is left out.
+    Such a fluent never holds and such an action never applies (the type has no object), so the
+    problem means the same; but its domain file then declares no type without an object, which
+    Metric-FF refuses ("predicate named is declared to use unknown or empty type place_name").
+    """
+    types = None if types is None else set(types)
     problem = ups.Problem(name)
     for fname, f in model.fluents.items():
+        if not _over(f.signature, types):
+            continue
         if f.type.is_bool_type():
             problem.add_fluent(f, default_initial_value=False)
         else:
             problem.add_fluent(f, default_initial_value=1 if fname == "capacity" else 0)
     keep = set(model.actions if actions is None else actions)
     for a in model.actions.values():
-        if a.name in keep:
+        if a.name in keep and _over(a.parameters, types):
             problem.add_action(a)
-    costs = {a: c for a, c in model.action_costs().items() if a.name in keep}
+    added = {a.name for a in problem.actions}
+    costs = {a: c for a, c in model.action_costs().items() if a.name in added}
     problem.add_quality_metric(ups.MinimizeActionCosts(costs))
     return problem
 

@@ -20,7 +20,8 @@ import unified_planning.shortcuts as ups
 from unified_planning.model import Object
 
 from knoxel.colour import ground_colour
-from knoxel.planning.domain import PROPERTIES, WorldModel, count_object, new_problem, reserved_names
+from knoxel.planning.domain import (PROPERTIES, RELATIONS, WorldModel, count_object, new_problem, reserved_names,
+                                    with_supertypes)
 from knoxel.relations import AT_CONTEXT, classify, relation_features
 
 # A block holds one object on top; a named place holds one object (DESIGN.md).
@@ -242,14 +243,25 @@ class ProblemObjects:
         return self.objects[self.constants(prop, value)]
 
 
+def object_types(model: WorldModel, state: WorldState, constants: Constants) -> set[str]:
+    """The types that ``make_problem`` gives objects, with their supertypes."""
+    names = {"desk"} | {t.kind for t in state.things} | {PROPERTIES[prop][1] for prop, _ in constants.names}
+    return with_supertypes(model, names | (set() if model.numeric else {"count"}))
+
+
 def make_problem(model: WorldModel, state: WorldState, constants: Constants, name: str = "knoxel",
-                 actions: Iterable[str] | None = None) -> tuple[ups.Problem, ProblemObjects]:
+                 actions: Iterable[str] | None = None, relations: Iterable[str] = ()) -> tuple[ups.Problem, ProblemObjects]:
     """A UP problem with the state's objects and initial facts (goals are added by the caller).
 
-    ``actions``: the names of the actions to include (default: all of the model's).
+    ``actions``: the names of the actions to include (default: all of the model's). Only the
+    fluents and actions over types that have objects are included (``new_problem``), and the
+    fluents of ``relations``, the relations of the goals to come: a goal over a relation whose
+    target type has no object (an ``in`` concept in a scene without pallets) still names its
+    fluent and type, although no planner will plan it.
     """
     F, T = model.fluents, model.types
-    problem = new_problem(model, name, actions)
+    types = object_types(model, state, constants) | with_supertypes(model, {k for r in relations for k in RELATIONS[r]})
+    problem = new_problem(model, name, actions, types)
     objs: dict[str, Object] = {}
 
     def add(obj_name: str, type_name: str) -> Object:

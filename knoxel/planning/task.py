@@ -58,7 +58,8 @@ class PlanningTask:
         model = self.model if numeric else build_model(self.params.costs, numeric=False)
         goals = self.goals_of(concepts)
         actions = self.kept_actions(model, concepts) if prune else None
-        problem, po = make_problem(model, self.state, self.constants, self.problem.name, actions)
+        problem, po = make_problem(model, self.state, self.constants, self.problem.name, actions,
+                                   {g.relation for g in goals})
         for g in goals:
             problem.add_goal(grounded(g, po, self.state) if ground else quantified(g, po))
         return problem, po
@@ -84,7 +85,7 @@ def build_task(
     goals = tuple(choose_goals(concepts, state))
     constants = constant_names(state, [kv for g in goals for kv in g.constants()])
     model = build_model(params.costs, numeric=True)
-    problem, po = make_problem(model, state, constants, name)
+    problem, po = make_problem(model, state, constants, name, relations={g.relation for g in goals})
     for g in goals:
         problem.add_goal(quantified(g, po))
     domain_text, problem_text, writer = write_pddl(problem)

@@ -10,18 +10,39 @@ from pddl.logic.functions import EqualTo as FunctionEqualTo
 from knoxel.planning.domain import build_model, domain_pddl
 from knoxel.planning.params import ActionCosts
 from tests.planning.pddl_parse import parse
+from tests.planning.scenes import ROOT, concepts, desk_origins, reproduction_scene, scenario
 
 ACTIONS = {"move", "pick", "unstack", "pick-from-pallet", "pick-from-place",
            "place-on", "place-in", "place-on-desk", "place-at"}
 
 
-def test_domain_parses_with_the_pddl_package(exp1_task, tmp_path):
-    domain, problem = parse(exp1_task.domain_pddl, exp1_task.problem_pddl, tmp_path)
-    assert {a.name for a in domain.actions} == ACTIONS
+OVER_BLOCKS = {"move", "pick", "unstack", "place-on", "place-on-desk"}
+OVER_PALLETS = {"pick-from-pallet", "place-in"}
+
+
+@pytest.mark.parametrize("which, actions, relations", [
+    # experiment 1 has no pallet and no named place: no action or relation over them is declared
+    ("exp1_task", OVER_BLOCKS, {"on"}),
+    ("exp2_task", OVER_BLOCKS | OVER_PALLETS, {"on", "in"}),
+])
+def test_domain_parses_with_the_pddl_package(which, actions, relations, request, tmp_path):
+    task = request.getfixturevalue(which)
+    domain, problem = parse(task.domain_pddl, task.problem_pddl, tmp_path)
+    assert {a.name for a in domain.actions} == actions
     assert {str(f.name) for f in domain.functions} >= {"amount", "capacity", "total-cost"}
-    assert {"color", "shape", "instance_of", "on", "in", "at", "clear"} <= {p.name for p in domain.predicates}
+    assert {p.name for p in domain.predicates} & {"on", "in", "at"} == relations
+    assert {"color", "shape", "instance_of", "clear"} <= {p.name for p in domain.predicates}
     assert problem.domain_name == domain.name
-    assert "(:metric minimize (total-cost))" in exp1_task.problem_pddl
+    assert "(:metric minimize (total-cost))" in task.problem_pddl
+
+
+def test_the_whole_model_parses_with_the_pddl_package(tmp_path):
+    (tmp_path / "domain.pddl").write_text(domain_pddl())
+    import pddl
+
+    domain = pddl.parse_domain(tmp_path / "domain.pddl")
+    assert {a.name for a in domain.actions} == ACTIONS
+    assert {"named", "on", "in", "at"} <= {p.name for p in domain.predicates}
 
 
 def test_capacity_rule_in_place_in_and_move_costs_more():
@@ -151,7 +172,7 @@ def test_stored_files_use_pddl21_requirement_names_and_name_one_domain(which, re
     import re
 
     task = request.getfixturevalue(which)
-    stored_domain = domain_pddl(task.params.costs)  # what stage `domain` writes to domain.pddl
+    stored_domain = task.domain_pddl  # what stage `domain` writes to domain.pddl (tasks/domain.py)
     declared = _requirements(stored_domain)
     assert declared - {":action-costs"} <= PDDL21, declared - PDDL21
     assert declared <= METRIC_FF_REQUIREMENTS, declared - METRIC_FF_REQUIREMENTS
@@ -162,12 +183,14 @@ def test_stored_files_use_pddl21_requirement_names_and_name_one_domain(which, re
     (named,) = re.findall(r"\(:domain ([^)\s]+)\)", task.problem_pddl)
     assert named == defined
     assert set(_sections(task.problem_pddl)) <= METRIC_FF_PROBLEM_SECTIONS, _sections(task.problem_pddl)
-    # the domain the problem stage writes with its problem is the stored one
-    assert task.domain_pddl == stored_domain
+    # the domain is the whole model less what this problem has no object for (tasks/domain.py)
+    whole = domain_pddl(task.params.costs)
+    for item in (r"\(:action (\S+)", r"\n\s+\(([^\s)]+)[ )]"):
+        assert set(re.findall(item, stored_domain)) < set(re.findall(item, whole))
 
 
 def test_the_pddl_package_reads_the_stored_domain_with_the_problem(exp2_task, tmp_path):
-    domain, problem = parse(domain_pddl(exp2_task.params.costs), exp2_task.problem_pddl, tmp_path)
+    domain, problem = parse(exp2_task.domain_pddl, exp2_task.problem_pddl, tmp_path)
     assert problem.domain_name == domain.name == "knoxel"
     assert {str(r) for r in domain.requirements} >= {":fluents", ":universal-preconditions"}
 
@@ -184,7 +207,7 @@ def test_unified_planning_reads_and_plans_the_stored_files(exp1_task, exp2_task,
     from knoxel.planning.planners import solve
 
     def read(task, name):
-        (tmp_path / f"{name}-domain.pddl").write_text(domain_pddl(task.params.costs))
+        (tmp_path / f"{name}-domain.pddl").write_text(task.domain_pddl)
         (tmp_path / f"{name}-problem.pddl").write_text(task.problem_pddl)
         return PDDLReader().parse_problem(str(tmp_path / f"{name}-domain.pddl"), str(tmp_path / f"{name}-problem.pddl"))
 
@@ -206,3 +229,62 @@ def test_unified_planning_reads_and_plans_the_stored_files(exp1_task, exp2_task,
         actions.append(ActionInstance(action, [p2.object(a) for a in r.arguments]))
     with ups.PlanValidator(problem_kind=p2.kind) as validator:
         assert validator.validate(p2, SequentialPlan(actions)).status == ValidationResultStatus.VALID
+
+
+# --- every declared type has an object (Metric-FF stops on an empty type) ---
+
+SCENARIOS = sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml"))
+
+
+def _expected_task(sc):
+    """The task of a scenario's reproduction scene with the concepts it expects (the learner's
+    result when it learns right; tests may read the expect block, the learner never does)."""
+    from knoxel.planning.task import build_task
+
+    rows = [(c.source, c.target, c.relation) for c in sc.reproduction.expect.concepts]
+    return build_task(reproduction_scene(sc), concepts(*rows), sc.reproduction.robot.desk,
+                      desk_origins=desk_origins(sc), name=sc.name)
+
+
+def _empty_types(domain, problem) -> set[str]:
+    """Declared types with no object of their own or of a type below them, read by the `pddl`
+    package off the written files."""
+    parent = dict(domain.types)
+    inhabited: set[str] = set()
+    for o in problem.objects:
+        for t in o.type_tags:
+            while t is not None and t not in inhabited:
+                inhabited.add(t)
+                t = parent.get(t)
+    return set(parent) - inhabited
+
+
+def _undeclared(domain) -> set[str]:
+    """Types a predicate, function or action parameter uses that the domain does not declare."""
+    used = [tag for p in [*domain.predicates, *domain.functions] for v in p.terms for tag in v.type_tags]
+    used += [tag for a in domain.actions for v in a.parameters for tag in v.type_tags]
+    return set(used) - set(domain.types) - {"object"}
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_no_declared_type_is_empty_for_a_shipped_scenario(name, tmp_path):
+    task = _expected_task(scenario(name))
+    domain, problem = parse(task.domain_pddl, task.problem_pddl, tmp_path)
+    assert _empty_types(domain, problem) == set()
+    assert _undeclared(domain) == set()
+    # what a scene has decides what is declared: a named place only with an `at` concept
+    relations = {c.relation for c in scenario(name).reproduction.expect.concepts}
+    assert ("place" in domain.types) == ("place_name" in domain.types) == ("at" in relations)
+    assert ("pallet" in domain.types) == any(o.shape == "pallet" for o in scenario(name).reproduction.objects)
+
+
+def test_no_declared_type_is_empty_for_the_generated_families(tmp_path):
+    from knoxel.generate import FAMILIES, generate_suite
+    from knoxel.scenario import parse_scenario
+
+    for i, doc in enumerate(generate_suite(list(FAMILIES), len(FAMILIES), seed=21)):
+        task = _expected_task(parse_scenario(doc))
+        (tmp_path / str(i)).mkdir()
+        domain, problem = parse(task.domain_pddl, task.problem_pddl, tmp_path / str(i))
+        assert _empty_types(domain, problem) == set(), doc["name"]
+        assert _undeclared(domain) == set(), doc["name"]
