@@ -22,6 +22,10 @@ finished, LAMA (``fast-downward``) plans a committed goal of positive literals
 negated literals make it time out, and then, if that fails, the real goal. The plan table says
 which planner's plan it is and whether it is proven optimal.
 
+Every planner call runs in a temporary folder of its own, removed afterwards (``_started_in``):
+the Fast Downward and SymK drivers write their translated task to ``output.sas`` in their working
+folder, and planners started at once from one folder read each other's task.
+
 The returned plan is mapped back to the numeric model (dropping the counting form's trailing
 count parameters) and validated with UP's PlanValidator against ``task.problem``: the numeric
 problem with the paper's quantified goals, the one written to problem.pddl.
@@ -30,6 +34,9 @@ problem with the paper's quantified goals, the one written to problem.pddl.
 from __future__ import annotations
 
 import math
+import os
+import sys
+import tempfile
 import time
 import warnings
 from dataclasses import dataclass
@@ -111,6 +118,32 @@ def _engine(spec: PlannerSpec, problem: ups.Problem, cpu_budget: float | None = 
     return ups.OneshotPlanner(name=spec.engine)
 
 
+# Fast Downward's and SymK's drivers write their translated task to output.sas in their working
+# folder (driver/arguments.py DEFAULT_SAS_FILE): two planners started from one folder read each
+# other's task. os.chdir is process-wide, so each engine's command line is started instead in a
+# temporary folder of that call's own, by this launcher (exec keeps the pid that UP's timeout kills).
+_START_IN = "import os,sys; os.chdir(sys.argv[1]); os.execvp(sys.argv[2], sys.argv[2:])"
+
+
+def _started_in(engine, folder: str):
+    """The engine, its command lines started in ``folder``; a TypeError for an engine that runs no
+    command line (nothing then says where it writes)."""
+    from unified_planning.engines.pddl_planner import PDDLPlanner
+
+    if not isinstance(engine, PDDLPlanner):
+        raise TypeError(f"planner engine {engine.name} runs no command line: cannot give it a folder of its own")
+    for name in ("_get_cmd", "_get_anytime_cmd"):
+        build = getattr(engine, name, None)
+        if build is None:
+            continue
+
+        def in_folder(domain: str, problem: str, plan: str, _build=build) -> list[str]:
+            return [sys.executable, "-S", "-c", _START_IN, folder, *_build(domain, problem, plan)]
+
+        setattr(engine, name, in_folder)
+    return engine
+
+
 def _run(task: PlanningTask, planner: str, timeout: float, concepts: list[int] | None = None,
          cpu_budget: float | None = None) -> Attempt:
     spec = PLANNERS[planner]
@@ -124,8 +157,10 @@ def _call(task: PlanningTask, spec: PlannerSpec, problem: ups.Problem, timeout: 
     with warnings.catch_warnings():
         # ENHSP's declared problem kind does not cover every goal feature: UP warns, it works.
         warnings.filterwarnings("ignore", message="We cannot establish whether")
-        with _engine(spec, problem, cpu_budget) as engine:
-            result = engine.solve(problem, timeout=timeout)
+        # the translated task, plan and logs of this call, removed afterwards
+        with tempfile.TemporaryDirectory(prefix="knoxel-planner-") as folder, \
+                _engine(spec, problem, cpu_budget) as engine:
+            result = _started_in(engine, os.path.abspath(folder)).solve(problem, timeout=timeout)
     seconds = time.perf_counter() - start
     log = "\n".join(m.message for m in (result.log_messages or []))
     status = result.status
@@ -190,7 +225,8 @@ def _culprits(task: PlanningTask, planner: str, timeout: float) -> tuple[list[in
 
 
 def _valid(task: PlanningTask, plan: SequentialPlan) -> tuple[bool, str]:
-    with ups.PlanValidator(problem_kind=task.problem.kind, plan_kind=plan.kind) as validator:
+    # UP's own validator, in this process: no outside tool, nothing written anywhere
+    with ups.PlanValidator(name="sequential_plan_validator") as validator:
         check = validator.validate(task.problem, plan)
     return check.status.name == "VALID", str(check.reason)
 
