@@ -20,29 +20,13 @@ all, the rest is skipped after one warning.
 from __future__ import annotations
 
 import json
-import logging
-import sys
 from typing import Any, Callable
 
+from knoxel import orchestrator
 from knoxel.report.summary import RunSummary, slug
+from knoxel.say import warnings_logger
 
-
-class _Stderr(logging.Handler):
-    """One plain line on the current stderr (knoxel keeps Prefect's own loggers at ERROR, so a
-    warning left to the root logger would be dropped)."""
-
-    def emit(self, record: logging.LogRecord) -> None:
-        try:
-            print(self.format(record), file=sys.stderr, flush=True)
-        except Exception:  # noqa: BLE001 - logging must never fail the run
-            pass
-
-
-log = logging.getLogger("knoxel.publish")
-log.setLevel(logging.WARNING)
-if not log.handlers:
-    log.addHandler(_Stderr(logging.WARNING))
-    log.propagate = False
+log = warnings_logger("knoxel.publish")
 
 LINK_TYPES = ("pandas.ParquetDataset", "pillow.ImageDataset")
 
@@ -71,6 +55,8 @@ class _Publisher:
             self.failed[key] = f"{type(e).__name__}: {e}"
             if _unreachable(e):
                 self.gone = True
+                if orchestrator.lost():  # the command says so once, at its end
+                    return
                 log.warning("knoxel: the Prefect API is unreachable; no run artifacts published (%s)", self.failed[key])
             else:
                 log.warning("knoxel: Prefect refused artifact %r: %s", key, self.failed[key])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from prefect import flow
 
+from knoxel import orchestrator
 from knoxel.flows._trace import Trace
 from knoxel.flows.learn import learn_steps
 from knoxel.flows.publish import publish_run, run_summary
@@ -21,19 +22,45 @@ def _finish(trace: Trace, summary=None) -> Trace:
     return trace
 
 
+# How the body of the last flow run in this process ended, (trace, error): what the work did,
+# known even when Prefect could not record the flow run's end on a server that went away.
+_ended: dict[str, tuple[Trace, BaseException | None]] = {}
+
+
 @flow(name="knoxel-run", log_prints=False)
 def run(spec: RunSpec, until: str | None = None) -> Trace:
     """The whole chain; with ``until``, stop after that stage."""
     trace = Trace(spec, until=until)
+    error: BaseException | None = None
     with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
         try:
             reproduce_steps(learn_steps(trace))
+        except BaseException as e:
+            error = e
+            raise
         finally:
             summary = run_summary(trace)  # never raises: None after a warning
             _finish(trace, summary)
-            if summary is not None:
+            if summary is not None and not orchestrator.lost():
                 publish_run(trace, summary)  # never raises: a refused Prefect artifact is a warning
+            _ended["run"] = (trace, error)
     return trace
+
+
+def run_on_store(spec: RunSpec, until: str | None = None) -> Trace:
+    """Flow ``run``, whose outcome is that of its work even if the Prefect server went away:
+    the work's own error, or its trace, when only the flow run's records could not be written."""
+    _ended.pop("run", None)
+    try:
+        return run(spec, until)
+    except BaseException:
+        ended = _ended.get("run")
+        if ended is None or not orchestrator.lost():
+            raise
+        trace, error = ended
+        if error is not None:
+            raise error from None
+        return trace
 
 
 @flow(name="knoxel-stage", log_prints=False)

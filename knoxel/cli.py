@@ -139,20 +139,23 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
         until: Optional[str] = typer.Option(None, "--until", help="stop after this stage"),
         debug: bool = DEBUG) -> None:
     """Run the whole chain for SCENARIO: simulate, learn, plan, execute, check."""
-    try:
-        from knoxel.tasks import ORDER
+    from knoxel.orchestrator import ending_command
 
-        if until is not None and until not in ORDER:
-            raise InputError(f"--until {until}: unknown stage; stages: {', '.join(ORDER)}")
-        spec = _spec(scenario, data, set_)
-        _connect()
-        from knoxel.flows.run import run as run_flow
+    with ending_command():  # a lost Prefect server: one line, the work's exit code, no wait
+        try:
+            from knoxel.tasks import ORDER
 
-        trace = run_flow(spec, until)
-        _print_stage_table(trace, f"knoxel run {scenario}  (data: {data})")
-        _check_goal(spec, trace)
-    except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
-        _fail(e, debug)
+            if until is not None and until not in ORDER:
+                raise InputError(f"--until {until}: unknown stage; stages: {', '.join(ORDER)}")
+            spec = _spec(scenario, data, set_)
+            _connect()
+            from knoxel.flows.run import run_on_store
+
+            trace = run_on_store(spec, until)
+            _print_stage_table(trace, f"knoxel run {scenario}  (data: {data})")
+            _check_goal(spec, trace)
+        except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
+            _fail(e, debug)
 
 
 @app.command()

@@ -261,6 +261,7 @@ def in_use(home: Path | None = None) -> bool:
     return False
 
 
+_last_use: list[Path] = []  # the server.last_use files this process touches when it ends
 _held: list = []  # this process's hold on server.clients (and Prefect settings context), kept until exit
 
 
@@ -270,8 +271,11 @@ def connect(home: Path | None = None) -> str:
     With ``PREFECT_API_URL`` set, that server is used and nothing is started. Otherwise the
     background server is found or started, and this process holds it until it exits.
     """
+    from knoxel import orchestrator
+
     user = os.environ.get("PREFECT_API_URL")
     if user:
+        orchestrator.watch(user)
         return user
     files = Files(home or prefect_home())
     files.home.mkdir(parents=True, exist_ok=True)
@@ -283,14 +287,25 @@ def connect(home: Path | None = None) -> str:
         _held.append(fd)
         files.last_use.touch()
     atexit.register(files.last_use.touch)  # the idle time counts from the end of the last command
+    _last_use.append(files.last_use)
     os.environ["PREFECT_API_URL"] = record.url
+    orchestrator.watch(record.url, record.pid)
     if "prefect.settings" in sys.modules:  # Prefect read its settings at import: tell it too
         from prefect.settings import PREFECT_API_URL, temporary_settings
 
         context = temporary_settings({PREFECT_API_URL: record.url})
-        context.__enter__()  # for the rest of this process
+        orchestrator.remember_settings(context.__enter__())  # for the rest of this process
         _held.append(context)
     return record.url
+
+
+def touch_last_use() -> None:
+    """What exit does for a connected command (for one that ends with ``os._exit``)."""
+    for path in _last_use:
+        try:
+            path.touch()
+        except OSError:
+            pass
 
 
 def status(home: Path | None = None) -> tuple[Record | None, bool]:

@@ -19,6 +19,7 @@ Versions are Kedro timestamps (``2026-12-13T02.20.58.744Z``), so they sort by ti
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
 import io
@@ -36,7 +37,8 @@ from typing import TYPE_CHECKING, Any, Iterable, Iterator
 import yaml
 from pydantic import BaseModel, ConfigDict
 
-from knoxel.errors import ArtifactError, InputError, StoreBusyError
+from knoxel.errors import ArtifactError, InputError, KnoxelError, StageError, StoreBusyError
+from knoxel.say import warnings_logger
 
 if TYPE_CHECKING:  # imported where used: a warm run reads manifests only, never a table
     import pandas as pd
@@ -226,7 +228,8 @@ class Store:
         for v in sorted(p.name for p in d.iterdir() if (p / MANIFEST).is_file()):
             try:
                 siblings = json.loads((d / v / MANIFEST).read_text()).get("outputs", [name])
-            except ValueError:
+            except (ValueError, AttributeError):
+                _warn_damaged(self.catalog[name].stage, [ArtifactRef(name=name, version=v)], "its manifest is unreadable")
                 continue
             if all((self.artifact_dir(o) / v / MANIFEST).is_file() for o in siblings if o in self.catalog.entries):
                 out.append(v)
@@ -302,41 +305,55 @@ class Store:
                 data.load()
             prepared[name] = data
 
-        staging = claim_staging(self.root)
+        with _writing(stage, ", ".join(prepared)):
+            staging = claim_staging(self.root)
         try:
             files = {}
             for name, data in prepared.items():
                 entry = self.catalog[name]
-                _write_lease(staging)  # a long write keeps its lease
-                self._kedro(entry, staging, save_version="staged").save(name, data)
+                with _writing(stage, name):
+                    _write_lease(staging)  # a long write keeps its lease
+                    self._kedro(entry, staging, save_version="staged").save(name, data)
                 files[name] = staging / entry.kedro["filepath"] / "staged" / entry.filename
-            version = self._reserve(list(prepared))
-            refs = {}
-            for name, data in prepared.items():
-                entry = self.catalog[name]
-                meta = dict(manifest)
-                meta.update(
-                    artifact=name, version=version, stage=stage, format=entry.kedro["type"],
-                    rows=int(len(data)) if entry.is_table else None,
-                    checksum=_sha256(files[name]),
-                    created=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                    outputs=sorted(prepared),
-                )
-                mpath = files[name].parent / MANIFEST
-                mpath.write_text(json.dumps(meta, indent=2, sort_keys=True, default=str))
-                for f in (files[name], mpath):
-                    with open(f, "rb+") as fh:
-                        os.fsync(fh.fileno())
-                ref = ArtifactRef(name=name, version=version)
-                dst = self.version_dir(ref)
-                os.rename(files[name], dst / entry.filename)
-                # The manifest goes last: a version is visible only once its manifest is there.
-                os.rename(mpath, dst / MANIFEST)
-                _fsync_dir(dst)
-                refs[name] = ref
-            return refs
+            return self._publish(stage, prepared, manifest, files)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
+
+    def _publish(self, stage: str, prepared: dict[str, Any], manifest: dict[str, Any],
+                 files: dict[str, Path]) -> dict[str, ArtifactRef]:
+        """Manifests written and fsynced beside the staged files, then both renamed into place."""
+        with _writing(stage, ", ".join(prepared)):
+            version = self._reserve(list(prepared))
+        refs = {}
+        for name, data in prepared.items():
+            with _writing(stage, name):
+                refs[name] = self._publish_one(stage, name, data, version, manifest, files[name], sorted(prepared))
+        return refs
+
+    def _publish_one(self, stage: str, name: str, data: Any, version: str, manifest: dict[str, Any],
+                     staged: Path, outputs: list[str]) -> ArtifactRef:
+        """One output: its manifest beside the staged file, both fsynced, then both renamed into place."""
+        entry = self.catalog[name]
+        meta = dict(manifest)
+        meta.update(
+            artifact=name, version=version, stage=stage, format=entry.kedro["type"],
+            rows=int(len(data)) if entry.is_table else None,
+            checksum=_sha256(staged),
+            created=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            outputs=outputs,
+        )
+        mpath = staged.parent / MANIFEST
+        mpath.write_text(json.dumps(meta, indent=2, sort_keys=True, default=str))
+        for f in (staged, mpath):
+            with open(f, "rb+") as fh:
+                os.fsync(fh.fileno())
+        ref = ArtifactRef(name=name, version=version)
+        dst = self.version_dir(ref)
+        os.rename(staged, dst / entry.filename)
+        # The manifest goes last: a version is visible only once its manifest is there.
+        os.rename(mpath, dst / MANIFEST)
+        _fsync_dir(dst)
+        return ref
 
     def _reserve(self, names: list[str]) -> str:
         """A version string free for every one of ``names``: its (empty) folders are made here.
@@ -372,8 +389,12 @@ class Store:
                 continue
             refs = {n: ArtifactRef(name=n, version=version) for n in names}
             # A damaged output is no cache hit: rerunning the stage is how it is repaired.
-            if all(version in self.versions(n) and self.intact(r) for n, r in refs.items()):
+            if not all(version in self.versions(n) for n in refs):
+                continue  # another run is still publishing it (or was killed doing so): not damaged
+            damaged = [r for r in refs.values() if not self.intact(r)]
+            if not damaged:
                 return refs
+            _warn_damaged(stage, damaged)
         return None
 
     # -- runs -------------------------------------------------------------------------
@@ -381,11 +402,15 @@ class Store:
     # latest" means "as of the most recent run" even when that run was served from cache.
     def record_run(self, record: dict[str, Any]) -> Path:
         runs = self.root / RUNS
-        runs.mkdir(parents=True, exist_ok=True)
         name = f"{_timestamp()}-{uuid.uuid4().hex[:6]}.json"
         tmp = runs / f".{name}.tmp"
-        tmp.write_text(json.dumps(record, indent=2, sort_keys=True, default=str))
-        os.replace(tmp, runs / name)
+        try:
+            runs.mkdir(parents=True, exist_ok=True)
+            tmp.write_text(json.dumps(record, indent=2, sort_keys=True, default=str))
+            os.replace(tmp, runs / name)
+        except OSError as e:
+            tmp.unlink(missing_ok=True)
+            raise KnoxelError(f"{_reason(e)} writing the run record in {runs}") from e
         return runs / name
 
     def runs(self) -> list[dict[str, Any]]:
@@ -472,6 +497,53 @@ class Store:
                 yield
             finally:
                 fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _cause(e: BaseException) -> OSError | None:
+    """The operating system's error under ``e`` (Kedro wraps it in a DatasetError), if any."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, OSError) and e.errno is not None:
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None
+
+
+@contextmanager
+def _writing(stage: str, what: str) -> Iterator[None]:
+    """A write that the file system refuses is one line naming the stage, the artifact and
+    the cause ("stage camera: no space left on device writing frames"), not Kedro's repr."""
+    try:
+        yield
+    except KnoxelError:
+        raise
+    except Exception as e:  # noqa: BLE001 - only an operating-system cause is rewritten
+        os_error = _cause(e)
+        if os_error is None:
+            raise
+        raise StageError(stage, f"{_reason(os_error)} writing {what}") from e
+
+
+def _reason(e: OSError) -> str:
+    """``no space left on device``: the operating system's words for ``e``, without the path."""
+    reason = os.strerror(e.errno) if e.errno in errno.errorcode else str(e)
+    return f"{reason[:1].lower()}{reason[1:]}"
+
+
+_warned: set[str] = set()
+log = warnings_logger("knoxel.store")
+
+
+def _warn_damaged(stage: str, refs: list[ArtifactRef],
+                  why: str = "a file is missing or its checksum does not verify") -> None:
+    """Once per version and process: a stored version is damaged, so it is never used again."""
+    new = [str(r) for r in refs if str(r) not in _warned]
+    if not new:
+        return
+    _warned.update(new)
+    log.warning("knoxel: warning: %s damaged (%s): ignored; stage %s writes a new version when it runs",
+                ", ".join(new), why, stage)
 
 
 def _timestamp() -> str:
