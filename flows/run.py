@@ -30,6 +30,7 @@ _ended: dict[str, tuple[Trace, BaseException | None]] = {}
 @flow(name="knoxel-run", log_prints=False)
 def run(spec: RunSpec, until: str | None = None) -> Trace:
     """The whole chain; with ``until``, stop after that stage."""
+    orchestrator.quiet_when_lost()
     trace = Trace(spec, until=until)
     error: BaseException | None = None
     with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
@@ -50,11 +51,15 @@ def run(spec: RunSpec, until: str | None = None) -> Trace:
 def run_on_store(spec: RunSpec, until: str | None = None) -> Trace:
     """Flow ``run``, whose outcome is that of its work even if the Prefect server went away:
     the work's own error, or its trace, when only the flow run's records could not be written."""
-    _ended.pop("run", None)
+    return _on_store("run", run, spec, until)
+
+
+def _on_store(key: str, flow_fn, *args) -> Trace:
+    _ended.pop(key, None)
     try:
-        return run(spec, until)
+        return flow_fn(*args)
     except BaseException:
-        ended = _ended.get("run")
+        ended = _ended.get(key)
         if ended is None or not orchestrator.lost():
             raise
         trace, error = ended
@@ -66,12 +71,23 @@ def run_on_store(spec: RunSpec, until: str | None = None) -> Trace:
 @flow(name="knoxel-stage", log_prints=False)
 def stage(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
     """Run one stage on stored inputs: the pinned versions, else those of the latest run."""
+    orchestrator.quiet_when_lost()
     store = spec.store
     with store.in_use():
         refs: dict[str, ArtifactRef] = {i: store.current(i, pins.get(i)) for i in STAGES[name].inputs}
         trace = Trace(spec, pinned=refs)
+        error: BaseException | None = None
         try:
             trace.step(name)
+        except BaseException as e:
+            error = e
+            raise
         finally:
             _finish(trace)
+            _ended["stage"] = (trace, error)
     return trace
+
+
+def stage_on_store(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
+    """Flow ``stage``, whose outcome is that of its work even if the Prefect server went away."""
+    return _on_store("stage", stage, spec, name, pins)

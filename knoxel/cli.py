@@ -164,28 +164,31 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
           version: Optional[list[str]] = typer.Option(None, "--version", help="pin an input: ARTIFACT=VERSION"),
           set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
     """Run one stage alone on stored inputs (those of the latest run, or pinned ones)."""
-    try:
-        from knoxel.tasks import STAGES
+    from knoxel.orchestrator import ending_command
 
-        if name not in STAGES:
-            raise InputError(f"unknown stage {name!r}; stages: {', '.join(STAGES)}")
-        spec = _spec(scenario, data, set_)
-        pins: dict[str, str | None] = {}
-        for item in version or []:
-            art, sep, v = item.partition("=")
-            if not sep or art not in STAGES[name].inputs:
-                raise InputError(f"--version {item}: expected INPUT=VERSION with INPUT one of "
-                                 f"{', '.join(STAGES[name].inputs) or '(none)'}")
-            pins[art] = v
-        for art in STAGES[name].inputs:  # a missing or unknown version fails here, before any flow run
-            spec.store.current(art, pins.get(art))
-        _connect()
-        from knoxel.flows.run import stage as stage_flow
+    with ending_command():  # a lost Prefect server: one line, the work's exit code, no wait
+        try:
+            from knoxel.tasks import STAGES
 
-        trace = stage_flow(spec, name, pins)
-        _print_stage_table(trace, f"knoxel stage {name}  (data: {data})")
-    except (KnoxelError, Exception) as e:  # noqa: BLE001
-        _fail(e, debug)
+            if name not in STAGES:
+                raise InputError(f"unknown stage {name!r}; stages: {', '.join(STAGES)}")
+            spec = _spec(scenario, data, set_)
+            pins: dict[str, str | None] = {}
+            for item in version or []:
+                art, sep, v = item.partition("=")
+                if not sep or art not in STAGES[name].inputs:
+                    raise InputError(f"--version {item}: expected INPUT=VERSION with INPUT one of "
+                                     f"{', '.join(STAGES[name].inputs) or '(none)'}")
+                pins[art] = v
+            for art in STAGES[name].inputs:  # a missing or unknown version fails here, before any flow run
+                spec.store.current(art, pins.get(art))
+            _connect()
+            from knoxel.flows.run import stage_on_store
+
+            trace = stage_on_store(spec, name, pins)
+            _print_stage_table(trace, f"knoxel stage {name}  (data: {data})")
+        except (KnoxelError, Exception) as e:  # noqa: BLE001
+            _fail(e, debug)
 
 
 @app.command()

@@ -68,6 +68,7 @@ def lost() -> bool:
     t.checked, t.answer = now, _gone(t)
     if t.answer:
         t.lost_at = time.time()
+        _install_quiet()
         _stop_retrying()
     return t.answer
 
@@ -106,9 +107,20 @@ class _Quiet(logging.Filter):
 _QUIET = _Quiet()
 
 
+def quiet_when_lost() -> None:
+    """Called where flows start (Prefect's logging is configured by then): Prefect's records
+    about a lost server are dropped from then on."""
+    if _target is not None:
+        _install_quiet()
+
+
 def _install_quiet() -> None:
-    """The filter on every handler Prefect's records reach (handlers filter records from child loggers too)."""
-    for logger in (logging.getLogger(), logging.getLogger("prefect")):
+    """The filter on every handler Prefect's records reach: the root logger's and those of
+    Prefect's loggers (``prefect._internal``, where the services log, does not propagate).
+    Again whenever asked, since Prefect configures its logging when it is first imported."""
+    loggers = [logging.getLogger()] + [logging.getLogger(name) for name in list(logging.Logger.manager.loggerDict)
+                                       if name == "prefect" or name.startswith("prefect.")]
+    for logger in loggers:
         for handler in logger.handlers:
             if _QUIET not in handler.filters:
                 handler.addFilter(_QUIET)

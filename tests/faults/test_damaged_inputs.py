@@ -89,6 +89,19 @@ def test_flipped_byte_can_be_repaired_as_the_error_says(flipped):
         f"`knoxel stage camera` answered {stage_states(r.stdout)} and served the damaged "
         f"frames@{damaged} again; keyframes still fails: {fixed.stderr.strip()}")
     assert stage_states(fixed.stdout) == {"keyframes": "Completed"}
+    # the recomputed version was named, once, in a warning
+    assert one_line(r.stderr) and f"frames@{damaged}" in r.stderr and "damaged" in r.stderr, r.stderr
+
+
+def test_a_damaged_manifest_is_named_and_its_version_recomputed(camera_run, tmp_path):
+    data = _copy(camera_run, tmp_path)
+    version = _only_version(data, "frames")
+    (version / "manifest.json").write_text('{"artifact": "frames", "vers')  # cut short, as by a crash
+    r = knoxel_cli("run", SCENARIO, "--data", data, "--until", "camera")
+    assert r.returncode == 0, r.stderr
+    assert stage_states(r.stdout)["camera"] == "Completed"
+    assert f"frames@{version.name}" in r.stderr and "manifest" in r.stderr, r.stderr
+    assert len([line for line in r.stderr.splitlines() if "damaged" in line]) == 1, r.stderr
 
 
 @pytest.fixture
