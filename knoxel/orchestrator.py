@@ -23,6 +23,7 @@ import logging
 import os
 import sys
 import time
+import traceback
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Iterator
@@ -148,6 +149,8 @@ def ending_command() -> Iterator[None]:
     except Exception as e:  # noqa: BLE001 - click.exceptions.Exit (typer.Exit) is an Exception
         exit_code = getattr(e, "exit_code", None)
         code = exit_code if isinstance(exit_code, int) else 1
+        if not isinstance(exit_code, int) and lost():  # an error the command did not report (--debug)
+            traceback.print_exception(e, file=sys.stderr)
         raise
     finally:
         if code is not None and lost():
