@@ -5,6 +5,7 @@ from __future__ import annotations
 from prefect import flow
 
 from knoxel import orchestrator
+from knoxel.errors import KnoxelError
 from knoxel.flows._trace import Trace
 from knoxel.flows.learn import learn_steps
 from knoxel.flows.publish import publish_run, run_summary
@@ -13,12 +14,16 @@ from knoxel.store import ArtifactRef
 from knoxel.tasks import STAGES, RunSpec
 
 
-def _finish(trace: Trace, summary=None) -> Trace:
+def _finish(trace: Trace, summary=None, error: BaseException | None = None) -> Trace:
     record = trace.record()
     facts = summary.facts() if summary is not None else None
     if facts is not None:  # the next run with the same versions publishes these without loading a table
         record["summary"] = facts
-    trace.spec.store.record_run(record)
+    try:
+        trace.spec.store.record_run(record)
+    except KnoxelError:
+        if error is None:
+            raise  # after a failed stage (a full disk, say) that stage's error is the one to report
     return trace
 
 
@@ -41,7 +46,7 @@ def run(spec: RunSpec, until: str | None = None) -> Trace:
             raise
         finally:
             summary = run_summary(trace)  # never raises: None after a warning
-            _finish(trace, summary)
+            _finish(trace, summary, error)
             if summary is not None and not orchestrator.lost():
                 publish_run(trace, summary)  # never raises: a refused Prefect artifact is a warning
             _ended["run"] = (trace, error)
@@ -83,7 +88,7 @@ def stage(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
             error = e
             raise
         finally:
-            _finish(trace)
+            _finish(trace, error=error)
             _ended["stage"] = (trace, error)
     return trace
 
