@@ -20,17 +20,23 @@ SCENARIO = SCENARIOS / "experiment1.yaml"
 STOPS_WITHIN = 20.0  # s from the signal to the end of the process
 
 
-def _stored(data, name: str) -> bool:
-    return any((v / "manifest.json").is_file() for v in (data / f"{name}.parquet").glob("*"))
+SIMULATE_OUTPUTS = ("true_poses", "objects", "demo_steps")
+
+
+def _stored(data, names=SIMULATE_OUTPUTS) -> bool:
+    """Every output of stage simulate is published (a stage's outputs are published one by one)."""
+    return all(any((v / "manifest.json").is_file() for v in (data / f"{n}.parquet").glob("*")) for n in names)
 
 
 @pytest.fixture(scope="module", params=[signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def signalled(request, tmp_path_factory, prefect_server):
     data = tmp_path_factory.mktemp(f"signal-{request.param.name}") / "data"
-    proc = start_cli("run", SCENARIO, "--data", data, "--until", "keyframes")
+    # as a terminal's foreground job: SIGINT at its default (a job started with `&` ignores it, and so would its child)
+    proc = start_cli("run", SCENARIO, "--data", data, "--until", "keyframes",
+                     preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.time() + 600
-        while proc.poll() is None and not _stored(data, "true_poses") and time.time() < deadline:
+        while proc.poll() is None and not _stored(data) and time.time() < deadline:
             time.sleep(0.05)
         assert proc.poll() is None, f"the run ended before the signal: {proc.communicate()}"
         proc.send_signal(request.param)

@@ -30,7 +30,7 @@ COMPARED = ["concepts", "formulas", "plan_cost", "plan_length", "passed", "conce
 
 
 def _sweep(data: Path, runner: str):
-    proc = knoxel_cli("sweep", *SWEPT, "--seeds", SEEDS, "--data", data, "--runner", runner, timeout=1800)
+    proc = knoxel_cli("sweep", *SWEPT, "--seeds", SEEDS, "--data", data, "--runner", runner, timeout=3600)  # a guard only: the two sweeps took 15 and 30+ min at load 35-45
     return proc, _table(data)
 
 
