@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from prefect import flow
 
+from knoxel import orchestrator
+from knoxel.errors import KnoxelError
 from knoxel.flows._trace import Trace
 from knoxel.flows.learn import learn_steps
 from knoxel.flows.publish import publish_run, run_summary
@@ -12,12 +14,16 @@ from knoxel.store import ArtifactRef
 from knoxel.tasks import ORDER, STAGES, RunSpec
 
 
-def _finish(trace: Trace, summary=None) -> Trace:
+def _finish(trace: Trace, summary=None, error: BaseException | None = None) -> Trace:
     record = trace.record()
     facts = summary.facts() if summary is not None else None
     if facts is not None:  # the next run with the same versions publishes these without loading a table
         record["summary"] = facts
-    trace.spec.store.record_run(record)
+    try:
+        trace.spec.store.record_run(record)
+    except KnoxelError:
+        if error is None:
+            raise  # after a failed stage (a full disk, say) that stage's error is the one to report
     return trace
 
 
@@ -44,32 +50,74 @@ def stored_before(store, start: str) -> dict[str, ArtifactRef]:
     return {art: store.current(art) for name in before for art in STAGES[name].outputs}
 
 
+# How the body of the last flow run in this process ended, (trace, error): what the work did,
+# known even when Prefect could not record the flow run's end on a server that went away.
+_ended: dict[str, tuple[Trace, BaseException | None]] = {}
+
+
 @flow(name="knoxel-run", log_prints=False, flow_run_name=_run_name)
 def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Trace:
     """The whole chain; with ``until``, stop after that stage; with ``start``, run from that stage on,
     each earlier stage's outputs the versions the data dir's latest run used (``Store.current``)."""
+    orchestrator.quiet_when_lost()
     pinned = stored_before(spec.store, start) if start is not None else None
     trace = Trace(spec, pinned=pinned, until=until, start=start)
+    error: BaseException | None = None
     with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
         try:
             reproduce_steps(learn_steps(trace))
+        except BaseException as e:
+            error = e
+            raise
         finally:
             summary = run_summary(trace)  # never raises: None after a warning
-            _finish(trace, summary)
-            if summary is not None:
+            _finish(trace, summary, error)
+            if summary is not None and not orchestrator.lost():
                 publish_run(trace, summary)  # never raises: a refused Prefect artifact is a warning
+            _ended["run"] = (trace, error)
     return trace
+
+
+def run_on_store(spec: RunSpec, until: str | None = None, start: str | None = None) -> Trace:
+    """Flow ``run``, whose outcome is that of its work even if the Prefect server went away:
+    the work's own error, or its trace, when only the flow run's records could not be written."""
+    return _on_store("run", run, spec, until, start)
+
+
+def _on_store(key: str, flow_fn, *args) -> Trace:
+    _ended.pop(key, None)
+    try:
+        return flow_fn(*args)
+    except BaseException:
+        ended = _ended.get(key)
+        if ended is None or not orchestrator.lost():
+            raise
+        trace, error = ended
+        if error is not None:
+            raise error from None
+        return trace
 
 
 @flow(name="knoxel-stage", log_prints=False, flow_run_name=_stage_run_name)
 def stage(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
     """Run one stage on stored inputs: the pinned versions, else those of the latest run."""
+    orchestrator.quiet_when_lost()
     store = spec.store
     with store.in_use():
         refs: dict[str, ArtifactRef] = {i: store.current(i, pins.get(i)) for i in STAGES[name].inputs}
         trace = Trace(spec, pinned=refs)
+        error: BaseException | None = None
         try:
             trace.step(name)
+        except BaseException as e:
+            error = e
+            raise
         finally:
-            _finish(trace)
+            _finish(trace, error=error)
+            _ended["stage"] = (trace, error)
     return trace
+
+
+def stage_on_store(spec: RunSpec, name: str, pins: dict[str, str | None]) -> Trace:
+    """Flow ``stage``, whose outcome is that of its work even if the Prefect server went away."""
+    return _on_store("stage", stage, spec, name, pins)

@@ -145,11 +145,11 @@ def run(scenario: str | Path, data: str | Path = "data", overrides: Mapping[str,
     from knoxel.prefect_server import connect
 
     connect()
-    from knoxel.flows.run import run as run_flow
+    from knoxel.flows.run import run_on_store
 
     quiet = contextlib.nullcontext() if verbose else _silenced()
     with quiet:
-        trace = run_flow(spec, until)
+        trace = run_on_store(spec, until)  # a lost server loses nothing: the result is the work's
     return _result(DataDir(data), trace, scen.reproduction.expect)
 
 

@@ -199,26 +199,29 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
                                             "are not run, their outputs are those of the data dir's latest run"),
         debug: bool = DEBUG) -> None:
     """Run the whole chain for SCENARIO: simulate, learn, plan, execute, check; print the verdict."""
-    try:
-        from knoxel.tasks import ORDER
+    from knoxel.orchestrator import ending_command
 
-        for opt, name in (("--until", until), ("--from", start)):
-            if name is not None and name not in ORDER:
-                raise InputError(f"{opt} {name}: unknown stage; stages: {', '.join(ORDER)}")
-        if start is not None and until is not None and ORDER.index(until) < ORDER.index(start):
-            raise InputError(f"--until {until} comes before --from {start}: nothing would run")
-        spec = _spec(scenario, data, set_)
-        if start is not None:
-            _stored_inputs(spec, start)
-        _connect()
-        from knoxel.flows.run import run as run_flow
+    with ending_command():  # a lost Prefect server: one line, the work's exit code, no wait
+        try:
+            from knoxel.tasks import ORDER
 
-        trace = run_flow(spec, until, start)
-        _print_stage_table(trace, f"knoxel run {scenario}  (data: {data})")
-        _print_verdict(spec, trace)
-        _check_goal(spec, trace)
-    except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
-        _fail(e, debug)
+            for opt, name in (("--until", until), ("--from", start)):
+                if name is not None and name not in ORDER:
+                    raise InputError(f"{opt} {name}: unknown stage; stages: {', '.join(ORDER)}")
+            if start is not None and until is not None and ORDER.index(until) < ORDER.index(start):
+                raise InputError(f"--until {until} comes before --from {start}: nothing would run")
+            spec = _spec(scenario, data, set_)
+            if start is not None:
+                _stored_inputs(spec, start)
+            _connect()
+            from knoxel.flows.run import run_on_store
+
+            trace = run_on_store(spec, until, start)
+            _print_stage_table(trace, f"knoxel run {scenario}  (data: {data})")
+            _print_verdict(spec, trace)
+            _check_goal(spec, trace)
+        except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
+            _fail(e, debug)
 
 
 @app.command()
@@ -227,28 +230,31 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
           version: Optional[list[str]] = typer.Option(None, "--version", help="pin an input: ARTIFACT=VERSION"),
           set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
     """Run one stage alone on stored inputs (those of the latest run, or pinned ones)."""
-    try:
-        from knoxel.tasks import STAGES
+    from knoxel.orchestrator import ending_command
 
-        if name not in STAGES:
-            raise InputError(f"unknown stage {name!r}; stages: {', '.join(STAGES)}")
-        spec = _spec(scenario, data, set_)
-        pins: dict[str, str | None] = {}
-        for item in version or []:
-            art, sep, v = item.partition("=")
-            if not sep or art not in STAGES[name].inputs:
-                raise InputError(f"--version {item}: expected INPUT=VERSION with INPUT one of "
-                                 f"{', '.join(STAGES[name].inputs) or '(none)'}")
-            pins[art] = v
-        for art in STAGES[name].inputs:  # a missing or unknown version fails here, before any flow run
-            spec.store.current(art, pins.get(art))
-        _connect()
-        from knoxel.flows.run import stage as stage_flow
+    with ending_command():  # a lost Prefect server: one line, the work's exit code, no wait
+        try:
+            from knoxel.tasks import STAGES
 
-        trace = stage_flow(spec, name, pins)
-        _print_stage_table(trace, f"knoxel stage {name}  (data: {data})")
-    except (KnoxelError, Exception) as e:  # noqa: BLE001
-        _fail(e, debug)
+            if name not in STAGES:
+                raise InputError(f"unknown stage {name!r}; stages: {', '.join(STAGES)}")
+            spec = _spec(scenario, data, set_)
+            pins: dict[str, str | None] = {}
+            for item in version or []:
+                art, sep, v = item.partition("=")
+                if not sep or art not in STAGES[name].inputs:
+                    raise InputError(f"--version {item}: expected INPUT=VERSION with INPUT one of "
+                                     f"{', '.join(STAGES[name].inputs) or '(none)'}")
+                pins[art] = v
+            for art in STAGES[name].inputs:  # a missing or unknown version fails here, before any flow run
+                spec.store.current(art, pins.get(art))
+            _connect()
+            from knoxel.flows.run import stage_on_store
+
+            trace = stage_on_store(spec, name, pins)
+            _print_stage_table(trace, f"knoxel stage {name}  (data: {data})")
+        except (KnoxelError, Exception) as e:  # noqa: BLE001
+            _fail(e, debug)
 
 
 @app.command()
