@@ -1,8 +1,10 @@
-"""Shared fixtures: the project's scenarios, and one real Prefect server for the test session.
+"""Shared fixtures: one real Prefect server per test process, the session's scenario runs, xdist groups.
 
 Starting Prefect's temporary server costs seconds per process, and the CLI tests start many
 processes, so the session starts one real ``prefect server start`` on loopback and points
-every flow (in this process and in the CLI's subprocesses) at it with PREFECT_API_URL.
+every flow (in this process and in the CLI's subprocesses) at it with PREFECT_API_URL. Under
+pytest-xdist each worker starts its own, when a test first needs it; the tests that read a
+shared run from the server are in that run's xdist group, so they run beside it.
 
 A knoxel command run without PREFECT_API_URL starts knoxel's background server
 (``knoxel.prefect_server``); the session stops any that started while it ran, and a short idle
@@ -14,7 +16,6 @@ from __future__ import annotations
 import os
 import socket
 import subprocess
-import sys
 import time
 import urllib.request
 from pathlib import Path
@@ -23,31 +24,61 @@ import pytest
 
 import knoxel.prefect_env  # noqa: F401  (before anything imports Prefect)
 from knoxel import prefect_server as background_server
-
-ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = ROOT / "scenarios"
-BIN = Path(sys.executable).parent
+from tests.support import BIN, SCENARIOS, Runs
 
 
 os.environ.setdefault(background_server.IDLE_ENV, "120")  # s: servers of killed test sessions do not linger
 
 
-@pytest.fixture(scope="session", autouse=True)
-def no_background_server_left():
-    """Stop the background server of the default home if this session started it."""
+_BEGAN = time.time()
+
+
+def pytest_sessionfinish(session):
+    """Stop the background server of the default home if this session started it; with
+    pytest-xdist, in the controlling process only, once every worker is done."""
+    if hasattr(session.config, "workerinput"):
+        return
     from knoxel.prefect_env import prefect_home
 
-    home, began = prefect_home(), time.time()
-    yield
+    home = prefect_home()
     record = background_server.read_record(background_server.Files(home))
-    if record is not None and record.started >= began:
+    if record is not None and record.started >= _BEGAN:
         background_server.stop(home)
+
+
+def pytest_collection_modifyitems(config, items):
+    """How pytest-xdist (``-n 2 --dist loadgroup``, see the Makefile) shares the work out.
+
+    A group runs whole on one worker: each test module is a group of its own, so that its
+    module fixtures (its end-to-end runs) are made once; tests marked
+    ``xdist_group("...")`` join that group, for a session fixture they share (a sweep, a
+    scenario's run in ``scenario_runs``). Groups are handed out in order: first those with a
+    shared run (the largest), then the other slow ones, so that the quick ones fill in beside
+    them at the end.
+    """
+    shared = {_group(i) for i in items if _group(i)}
+    for item in items:
+        if not _group(item):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+    if hasattr(config, "workerinput"):  # both workers sort alike: their collections must agree
+        slow = {_group(i) for i in items if i.get_closest_marker("slow")}
+        items.sort(key=lambda i: (_group(i) not in slow, _group(i) not in shared))  # stable within a group
+
+
+def _group(item) -> str:
+    return "_".join(sorted(str(m.args[0] if m.args else m.kwargs.get("name")) for m in item.iter_markers("xdist_group")))
 
 
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def scenario_runs(tmp_path_factory, prefect_server) -> Runs:
+    """One real `knoxel run` per scenario for the whole session; read-only (copy to change)."""
+    return Runs(tmp_path_factory.mktemp("runs"))
 
 
 @pytest.fixture(scope="session")
@@ -99,9 +130,3 @@ def prefect_server(tmp_path_factory):
         except subprocess.TimeoutExpired:
             proc.kill()
         log.close()
-
-
-def knoxel_cli(*args: str, cwd: Path | None = None, timeout: float = 900) -> subprocess.CompletedProcess:
-    """Run the real `knoxel` console script."""
-    return subprocess.run([str(BIN / "knoxel"), *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd or ROOT, timeout=timeout)

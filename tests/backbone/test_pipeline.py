@@ -7,18 +7,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli, stage_states
 
 pytestmark = pytest.mark.slow
-
-
-def stage_states(stdout: str) -> dict[str, str]:
-    states = {}
-    for line in stdout.splitlines():
-        cells = [c.strip() for c in line.strip("│ ").split("│")]
-        if len(cells) >= 2 and cells[1] in ("Completed", "Cached", "Failed", "Skipped"):
-            states[cells[0]] = cells[1]
-    return states
 
 
 @pytest.fixture(scope="module")

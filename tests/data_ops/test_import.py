@@ -8,7 +8,7 @@ import yaml
 
 from knoxel.recordings import RecordingError, import_recording, load_recording
 from knoxel.store import Store
-from tests.conftest import knoxel_cli
+from tests.support import knoxel_cli
 from tests.data_ops.helpers import FRAMES, OBJECTS, one_line_exit_2, tree
 
 

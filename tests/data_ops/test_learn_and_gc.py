@@ -8,8 +8,7 @@ import pytest
 
 from knoxel.judge import one_to_one
 from knoxel.store import ArtifactRef, Store
-from tests.backbone.test_pipeline import stage_states
-from tests.conftest import knoxel_cli
+from tests.support import knoxel_cli, stage_states
 from tests.data_ops.helpers import EXPECTED, FRAMES, OBJECTS, tree
 
 pytestmark = pytest.mark.slow

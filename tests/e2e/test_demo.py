@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from knoxel.store import LOCK, Store
-from tests.conftest import BIN, ROOT, SCENARIOS, knoxel_cli
+from tests.support import BIN, ROOT, SCENARIOS, knoxel_cli
 
 pytestmark = pytest.mark.slow
 

@@ -1,6 +1,11 @@
-"""End to end through the real CLI, Prefect server, simulator and planners; judged by SCENARIOS.md."""
+"""End to end through the real CLI, Prefect server, simulator and planners; judged by SCENARIOS.md.
+
+Each scenario is run once per session (``scenario_runs``, shared with the report tests); the
+tests of one scenario's run form one xdist group, so that they run where it was made.
+"""
 
 import json
+import shutil
 
 import pandas as pd
 import pytest
@@ -8,27 +13,29 @@ import pytest
 from knoxel.judge import judge
 from knoxel.scenario import load_scenario
 from knoxel.store import Store
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli
 
 pytestmark = pytest.mark.slow
 
 SCENARIO_NAMES = ["experiment1", "experiment2", "tower4", "distractor", "place"]
 
 
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory, prefect_server):
-    root = tmp_path_factory.mktemp("e2e")
-    out = {}
-    for name in SCENARIO_NAMES:
-        data = root / name
-        r = knoxel_cli("run", SCENARIOS / f"{name}.yaml", "--data", data)
-        out[name] = (data, r)
-    return out
+def on_run(*names: str) -> list:
+    """Parameters by scenario name, each in the xdist group of that scenario's run."""
+    return [pytest.param(n, marks=pytest.mark.xdist_group(f"run-{n}")) for n in names]
 
 
-@pytest.mark.parametrize("name", SCENARIO_NAMES)
-def test_run_passes_by_the_judging_rule(runs, name):
+def _copy(runs, name: str, tmp_path):
+    """A copy of a scenario's shared data dir, for a test that runs more in it."""
     data, r = runs[name]
+    assert r.returncode == 0, r.stderr
+    shutil.copytree(data, tmp_path / name)
+    return tmp_path / name
+
+
+@pytest.mark.parametrize("name", on_run(*SCENARIO_NAMES))
+def test_run_passes_by_the_judging_rule(scenario_runs, name):
+    data, r = scenario_runs[name]
     assert r.returncode == 0, r.stderr + r.stdout[-2000:]
     concepts = json.loads(knoxel_cli("show", "concepts", "--data", data, "--json").stdout)
     outcome = json.loads(knoxel_cli("show", "outcome", "--data", data, "--json").stdout)
@@ -43,8 +50,9 @@ def test_run_passes_by_the_judging_rule(runs, name):
     assert verdict["passed"], (verdict, concepts, outcome)
 
 
-def test_experiment2_fills_both_pallets_from_both_desks(runs):
-    data, r = runs["experiment2"]
+@pytest.mark.xdist_group("run-experiment2")
+def test_experiment2_fills_both_pallets_from_both_desks(scenario_runs):
+    data, r = scenario_runs["experiment2"]
     assert r.returncode == 0, r.stderr
     store = Store(data)
     concepts = json.loads(knoxel_cli("show", "concepts", "--data", data, "--json").stdout)
@@ -67,13 +75,13 @@ def test_experiment2_fills_both_pallets_from_both_desks(runs):
         assert inside == [shape] * 4, (pallet, inside)
 
 
-@pytest.mark.parametrize("name", ["experiment1", "experiment2"])
-def test_true_final_relations_match_the_tests_own_geometry(runs, name):
+@pytest.mark.parametrize("name", on_run("experiment1", "experiment2"))
+def test_true_final_relations_match_the_tests_own_geometry(scenario_runs, name):
     """The outcome's count of true relations of the learned kinds, recomputed from the true
     poses and the objects' extents by the test's own geometry."""
     from tests.guarantees.test_outcome import relations
 
-    data, r = runs[name]
+    data, r = scenario_runs[name]
     assert r.returncode == 0, r.stderr
     store = Store(data)
     truth = store.load(store.current("final_truth"))
@@ -85,16 +93,18 @@ def test_true_final_relations_match_the_tests_own_geometry(runs, name):
     assert len(own) == expected
 
 
-def test_rerun_is_cached_end_to_end(runs):
-    data, _ = runs["experiment1"]
+@pytest.mark.xdist_group("run-experiment1")
+def test_rerun_is_cached_end_to_end(scenario_runs, tmp_path):
+    data = _copy(scenario_runs, "experiment1", tmp_path)  # a copy: served from the cache as well
     again = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data)
     assert again.returncode == 0, again.stderr
     rows = [l for l in again.stdout.splitlines() if "│" in l and ("Completed" in l or "Cached" in l)]
     assert rows and all("Cached" in l for l in rows), again.stdout
 
 
-def test_show_tables_read_well(runs):
-    data, _ = runs["experiment1"]
+@pytest.mark.xdist_group("run-experiment1")
+def test_show_tables_read_well(scenario_runs):
+    data, _ = scenario_runs["experiment1"]
     shown = knoxel_cli("show", "concepts", "--data", data)
     assert "Put every yellow object on a green object." in shown.stdout
     knoxels = json.loads(knoxel_cli("show", "knoxels", "--data", data, "--json").stdout)
@@ -102,8 +112,9 @@ def test_show_tables_read_well(runs):
     assert {"src_color", "tgt_color", "dx", "gap_z", "ix"} <= set(df.columns)
 
 
-def test_planner_failure_names_the_concept_and_keeps_earlier_artifacts(runs):
-    data, _ = runs["experiment1"]
+@pytest.mark.xdist_group("run-experiment1")
+def test_planner_failure_names_the_concept_and_keeps_earlier_artifacts(scenario_runs, tmp_path):
+    data = _copy(scenario_runs, "experiment1", tmp_path)
     before = {name: knoxel_cli("versions", name, "--data", data).stdout for name in ("concepts", "problem")}
     r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data, "--set", "planning.timeout=0.001",
                    "--set", "planning.diagnosis_timeout=0.001")

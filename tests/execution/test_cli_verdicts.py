@@ -8,11 +8,12 @@ replans left (``execution.fault_step``, ``execution.max_replans=0``).
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 
 from knoxel.store import Store
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli
 
 pytestmark = pytest.mark.slow
 
@@ -37,8 +38,11 @@ def test_a_demonstration_that_never_succeeds_stops_the_run(tmp_path, prefect_ser
 FAULT = ("--set", "execution.fault_step=0", "--set", "execution.max_replans=0")
 
 
-def test_a_goal_not_reached_exits_1_and_keeps_every_artifact(tmp_path, prefect_server):
+@pytest.mark.xdist_group("run-experiment1")
+def test_a_goal_not_reached_exits_1_and_keeps_every_artifact(tmp_path, scenario_runs):
     data = tmp_path / "experiment1"  # where `knoxel demo --data tmp_path` puts this scenario's run
+    # from a copy of the session's run: the stages up to the plan are cached, the fault is new
+    shutil.copytree(scenario_runs["experiment1"][0], data)
     r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data, *FAULT)
     assert r.returncode == 1, r.stderr + r.stdout[-2000:]
     assert "goal not reached" in _one_line(r.stderr)

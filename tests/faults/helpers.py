@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from knoxel.store import MANIFEST, STAGING, ArtifactRef, Catalog, Store
-from tests.conftest import BIN, ROOT, knoxel_cli
+from tests.support import BIN, ROOT, knoxel_cli
 
 CATALOG = Catalog()
 

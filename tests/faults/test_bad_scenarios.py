@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 
 from knoxel.errors import ScenarioError
 from knoxel.scenario import Scenario, parse_scenario
-from tests.conftest import BIN, ROOT, SCENARIOS
+from tests.support import BIN, ROOT, SCENARIOS
 
 BASES = {name: yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text()) for name in ("experiment1", "experiment2")}
 

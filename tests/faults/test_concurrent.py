@@ -14,8 +14,7 @@ import shutil
 import pytest
 import yaml
 
-from tests.backbone.test_pipeline import stage_states
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli, stage_states
 from tests.faults.helpers import check_data_dir, lineage_problems, run_records, staging_dirs, start_cli, wait_all
 
 pytestmark = pytest.mark.slow

@@ -13,8 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.backbone.test_pipeline import stage_states
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli, stage_states
 from tests.faults.helpers import one_line, run_records
 
 pytestmark = pytest.mark.slow

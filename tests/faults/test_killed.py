@@ -21,8 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.backbone.test_pipeline import stage_states
-from tests.conftest import ROOT, SCENARIOS, knoxel_cli
+from tests.support import ROOT, SCENARIOS, knoxel_cli, stage_states
 from tests.faults.helpers import check_data_dir, kill, start_cli, staging_dirs
 
 pytestmark = pytest.mark.slow

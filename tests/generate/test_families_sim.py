@@ -10,7 +10,7 @@ import pytest
 
 from knoxel.generate import FAMILIES, draw_scenario, write_suite
 from knoxel.store import Store
-from tests.conftest import knoxel_cli
+from tests.support import knoxel_cli
 
 pytestmark = pytest.mark.slow
 SEED = 1

@@ -15,7 +15,7 @@ from knoxel.scenario import Scenario
 from knoxel.store import ArtifactRef, Catalog, Store
 from knoxel.tasks import STAGES, RunSpec
 from knoxel.tasks._stage import Stage, execute_stage
-from tests.conftest import SCENARIOS
+from tests.support import SCENARIOS
 
 LEARNING = ("keyframes", "knoxels", "projections", "clusters", "concepts")
 EVALUATION_ONLY = [e.name for e in Catalog() if e.evaluation_only]

@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-from tests.conftest import ROOT, SCENARIOS, knoxel_cli
+from tests.support import ROOT, SCENARIOS, knoxel_cli
 
 # what the warm path must never import: simulator, planners, the learner's numerics, figures, tables
 HEAVY = ("unified_planning", "pybullet", "scipy", "matplotlib", "statsmodels", "sklearn", "ConfigSpace",

@@ -22,7 +22,7 @@ import yaml
 
 from knoxel.tasks import ORDER, STAGES
 from knoxel.store import ArtifactRef
-from tests.conftest import ROOT
+from tests.support import ROOT
 from tests.guarantees.copies import PACKAGES, copy_project, knoxel_in
 
 # ------------------------------------------------------------------ the test's own import graph

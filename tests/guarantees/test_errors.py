@@ -16,7 +16,7 @@ from knoxel.execution import ExecParams, execute_plan
 from knoxel.planning.errors import PlanningError
 from knoxel.scenario import load_scenario
 from knoxel.sim import Body, build_reproduction
-from tests.conftest import SCENARIOS
+from tests.support import SCENARIOS
 from tests.execution.plans import plan_table
 from tests.guarantees.copies import copy_project, knoxel_in
 

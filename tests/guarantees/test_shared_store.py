@@ -20,7 +20,7 @@ import pytest
 from knoxel.errors import StoreBusyError
 from knoxel.retention import apply_gc, plan_gc
 from knoxel.store import Store
-from tests.conftest import SCENARIOS
+from tests.support import SCENARIOS
 from tests.faults.helpers import check_data_dir, start_cli
 
 

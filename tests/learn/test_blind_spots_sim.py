@@ -19,7 +19,7 @@ from knoxel.knoxels import build_knoxels, desk_origins, ground_objects
 from knoxel.learn import learn
 from knoxel.scenario import load_scenario
 from knoxel.sim import SimParams, observe, simulate_demonstrations
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli
 
 pytestmark = pytest.mark.slow
 HERE = Path(__file__).parent / "scenarios"

@@ -15,7 +15,7 @@ from knoxel.knoxels import build_knoxels, desk_origins
 from knoxel.learn import learn
 from knoxel.scenario import load_scenario
 from knoxel.sim import SimParams, observe, simulate_demonstrations
-from tests.conftest import SCENARIOS
+from tests.support import SCENARIOS
 
 pytestmark = pytest.mark.slow
 
@@ -30,7 +30,9 @@ def learned_concepts(scenario):
             for r in concepts.itertuples()]
 
 
-@pytest.mark.parametrize("name", ["experiment1", "experiment2"])
+# each scenario in an xdist group of its own: nothing is shared, both workers can take one
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xdist_group(f"seeds-{n}"))
+                                  for n in ("experiment1", "experiment2")])
 def test_ten_of_ten_seeds(name):
     base = load_scenario(SCENARIOS / f"{name}.yaml")
     expected = [c.model_dump() for c in base.reproduction.expect.concepts]

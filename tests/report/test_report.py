@@ -1,7 +1,7 @@
 """Run reports: Prefect artifacts of a real run, the HTML report, its GIFs, and how it renders.
 
-One real `knoxel run scenarios/experiment1.yaml` (module scope, on the session's Prefect
-server) feeds every test here.
+One real `knoxel run scenarios/experiment1.yaml` feeds every test here: the session's run of
+it (``scenario_runs``, shared with tests/e2e, so these tests are in its xdist group).
 """
 
 from __future__ import annotations
@@ -19,18 +19,17 @@ import pytest
 from PIL import Image
 
 from knoxel.store import Store
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("run-experiment1")]
 
 CHROMIUM = Path("/usr/bin/chromium")
 DATA_URI = re.compile(r"data:(image/(?:png|gif));base64,([A-Za-z0-9+/=\s]+)")
 
 
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory, prefect_server) -> Path:
-    data = tmp_path_factory.mktemp("report") / "e1"
-    r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data)
+def run_dir(scenario_runs) -> Path:
+    data, r = scenario_runs["experiment1"]
     assert r.returncode == 0, r.stderr + r.stdout[-2000:]
     return data
 

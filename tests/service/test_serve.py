@@ -9,10 +9,10 @@ import time
 import pytest
 
 from knoxel.store import Store
-from tests.conftest import BIN
-from tests.service.conftest import EXPERIMENT1, SEEDS
+from tests.service.sweeps import EXPERIMENT1, SEEDS
+from tests.support import BIN
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("sweep")]  # on the session's sweep
 
 DEPLOYMENT = "knoxel-sweep/t"
 

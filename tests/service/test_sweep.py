@@ -15,8 +15,10 @@ import pytest
 
 from knoxel.store import Store
 from knoxel.sweep import COLUMNS, same_results
-from tests.conftest import BIN, SCENARIOS, knoxel_cli
-from tests.service.conftest import EXPERIMENT1, SEEDS, run_sweep
+from tests.service.sweeps import EXPERIMENT1, SEEDS, run_sweep
+from tests.support import BIN, SCENARIOS, knoxel_cli
+
+pytestmark = pytest.mark.xdist_group("sweep")  # the session's sweeps are made where they are used
 
 EXPECTED = [{"source": {"color": "yellow"}, "target": {"color": "green"}, "relation": "on"},
             {"source": {"color": "red"}, "target": {"color": "yellow"}, "relation": "on"}]

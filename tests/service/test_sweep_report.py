@@ -23,9 +23,9 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("sweep")]  # on the session's sweep
 
 CHROMIUM = Path("/usr/bin/chromium")
 SEEDS = "1..2"
@@ -60,7 +60,7 @@ def _automation(hook: Hook, tmp: Path) -> subprocess.CompletedProcess:
     custom-webhook notification block), made the way docs/service.md says."""
     from prefect.blocks.notifications import CustomWebhookNotificationBlock
 
-    from tests.conftest import BIN, ROOT
+    from tests.support import BIN, ROOT
 
     block = CustomWebhookNotificationBlock(name="knoxel-sweep-test", url=hook.url, method="POST",
                                            allow_private_urls=True,
