@@ -4,7 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 SCENARIOS := scenarios/experiment1.yaml scenarios/experiment2.yaml
 
-.PHONY: setup demo test bench clean
+# pytest-xdist workers for `make test` and `make test-fast`: one per core (JOBS=1 for a plain run);
+# ARGS: more pytest options, e.g. ARGS=--durations=15
+JOBS ?= $(shell nproc)
+ARGS ?=
+
+.PHONY: setup demo test test-fast bench clean
 
 $(BIN)/knoxel: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,7 +26,11 @@ demo: $(BIN)/knoxel
 	$(BIN)/knoxel demo $(SCENARIOS) --data data
 
 test: $(BIN)/knoxel
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n $(JOBS) $(ARGS)
+
+# Everything but the end-to-end runs (the tests marked slow): the quick loop while changing code.
+test-fast: $(BIN)/knoxel
+	$(BIN)/pytest -q -n $(JOBS) -m "not slow" $(ARGS)
 
 bench: $(BIN)/knoxel
 	$(BIN)/python benchmarks/run_all.py
