@@ -11,7 +11,7 @@ from datetime import datetime, timedelta
 import matplotlib.dates as mdates
 import pytest
 
-from tests.conftest import ROOT, knoxel_cli
+from tests.support import ROOT, knoxel_cli
 
 
 def test_version_is_the_installed_projects():

@@ -18,7 +18,7 @@ import yaml
 
 from knoxel.errors import ScenarioError
 from knoxel.scenario import Scenario, parse_scenario
-from tests.conftest import ROOT, SCENARIOS, knoxel_cli
+from tests.support import ROOT, SCENARIOS, knoxel_cli
 
 DOC = ROOT / "docs" / "scenarios.md"
 SCHEMA = ROOT / "docs" / "scenario.schema.json"

@@ -14,7 +14,7 @@ import yaml
 
 from knoxel.cli import goal_failure
 from knoxel.store import Store
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli
 
 pytestmark = pytest.mark.slow
 

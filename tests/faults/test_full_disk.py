@@ -15,8 +15,7 @@ import uuid
 
 import pytest
 
-from tests.backbone.test_pipeline import stage_states
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli, stage_states
 from tests.faults.helpers import check_data_dir, one_line, staging_dirs
 
 pytestmark = pytest.mark.slow

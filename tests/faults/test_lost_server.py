@@ -22,8 +22,7 @@ from pathlib import Path
 import pytest
 
 from knoxel import prefect_server
-from tests.backbone.test_pipeline import stage_states
-from tests.conftest import BIN, ROOT, SCENARIOS
+from tests.support import BIN, ROOT, SCENARIOS, stage_states
 from tests.faults.helpers import check_data_dir
 
 pytestmark = pytest.mark.slow

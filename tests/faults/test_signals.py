@@ -10,8 +10,7 @@ import time
 
 import pytest
 
-from tests.backbone.test_pipeline import stage_states
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli, stage_states
 from tests.faults.helpers import check_data_dir, kill, start_cli
 
 pytestmark = pytest.mark.slow

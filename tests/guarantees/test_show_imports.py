@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from knoxel.store import Store
-from tests.conftest import ROOT
+from tests.support import ROOT
 
 NEVER = ("prefect", "pybullet", "knoxel.sim", "knoxel.tasks", "unified_planning", "kedro", "kedro_datasets",
          "pandera", "sqlalchemy", "dask", "matplotlib")

@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tests.conftest import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS, knoxel_cli
 
 pytestmark = pytest.mark.slow
 
