@@ -1,2 +1,2 @@
-"""Prefect flows: learn (demonstrations -> concepts), reproduce (concepts + new scene ->
-outcome), run (both), stage (one stage alone)."""
+"""Prefect flows: run (the whole chain for one scenario), stage (one stage alone),
+learn-recording (the learning stages on a stored recording), sweep."""

@@ -1,5 +1,5 @@
-"""Flows `learn` (the scenario's demonstrations -> concepts) and `learn-recording` (stored
-frames and objects, such as an imported recording -> concepts)."""
+"""Flow `learn-recording`: the learning stages on stored frames and objects, such as an
+imported recording (``knoxel learn``)."""
 
 from __future__ import annotations
 
@@ -10,29 +10,18 @@ from prefect import flow
 
 from knoxel.flows._trace import Trace
 from knoxel.store import ArtifactRef
-from knoxel.tasks import RunSpec
+from knoxel.tasks import ORDER, WRITER, RunSpec, upstream
 
-FROM_FRAMES = ("keyframes", "knoxels", "projections", "clusters", "concepts")
-
-
-def learn_steps(trace: Trace) -> Trace:
-    trace.step("simulate")     # the demonstrating robot acts (pybullet)
-    trace.step("camera")       # the camera sees noisy positions
-    return learn_from_frames(trace)
+# The learning stages that run on stored frames and objects: what the concepts need, less
+# what the frames and objects need (derived from the stages' declarations).
+FROM_FRAMES = tuple(name for name in ORDER
+                    if name in upstream("concepts") - upstream(WRITER["frames"]) - upstream(WRITER["objects"]))
 
 
 def learn_from_frames(trace: Trace) -> Trace:
-    trace.step("keyframes")    # motion -> OMUs -> key frames
-    trace.step("knoxels")      # key events as points of the conceptual space
-    trace.step("projections")  # search projections from concrete to general for clusters
-    trace.step("clusters")     # cluster knoxels, checked against relation prototypes
-    trace.step("concepts")     # grounded concepts, in words
+    for name in FROM_FRAMES:
+        trace.step(name)
     return trace
-
-
-@flow(name="learn", log_prints=False)
-def learn(trace: Trace) -> Trace:
-    return learn_steps(trace)
 
 
 class RecordingSpec(RunSpec):

@@ -5,11 +5,9 @@ from __future__ import annotations
 from prefect import flow
 
 from knoxel.flows._trace import Trace
-from knoxel.flows.learn import learn_steps
 from knoxel.flows.publish import publish_run, run_summary
-from knoxel.flows.reproduce import reproduce_steps
 from knoxel.store import ArtifactRef
-from knoxel.tasks import STAGES, RunSpec
+from knoxel.tasks import ORDER, STAGES, RunSpec
 
 
 def _finish(trace: Trace, summary=None) -> Trace:
@@ -23,11 +21,13 @@ def _finish(trace: Trace, summary=None) -> Trace:
 
 @flow(name="knoxel-run", log_prints=False)
 def run(spec: RunSpec, until: str | None = None) -> Trace:
-    """The whole chain; with ``until``, stop after that stage."""
+    """The whole chain, in the order derived from the stages' declarations (``tasks.ORDER``);
+    with ``until``, stop after that stage."""
     trace = Trace(spec, until=until)
     with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
         try:
-            reproduce_steps(learn_steps(trace))
+            for name in ORDER:
+                trace.step(name)
         finally:
             summary = run_summary(trace)  # never raises: None after a warning
             _finish(trace, summary)

@@ -35,6 +35,7 @@ HSV = Domain("hsv", ("hue", "saturation", "value"), periods={"hue": 1.0})
 HSV_CONTEXT = Context(HSV, (1.0, 0.2, 0.2))
 
 FOCAL_COLOURS_FILE = "focal_colours.csv"
+PACKAGE_DATA = (FOCAL_COLOURS_FILE,)  # read by this module: part of the code version of its stages (tasks._code)
 
 
 def load_focal_colours(text: str | None = None) -> tuple[Prototype, ...]:

@@ -69,15 +69,14 @@ class Entry:
 
     name: str
     kedro: dict[str, Any]
-    stage: str
+    stages: tuple[str, ...]  # who writes it: the pipeline stage declaring it, then `import`, `sweep`
     schema: str | None
     description: str
     evaluation_only: bool
-    also_written_by: tuple[str, ...] = ()  # further (pseudo-)stages that write it: `import`
 
     @property
-    def stages(self) -> tuple[str, ...]:
-        return (self.stage, *self.also_written_by)
+    def stage(self) -> str:
+        return self.stages[0]
 
     @property
     def filename(self) -> str:
@@ -92,25 +91,44 @@ class Entry:
         return self.kedro["type"].startswith("pillow.")
 
 
-class Catalog:
-    """The artifacts declared in ``catalog.yaml`` (one place says what flows between stages)."""
+def pipeline_writers() -> dict[str, str]:
+    """Which pipeline stage writes each artifact, from the stages' own declarations."""
+    from knoxel.tasks import WRITER
 
-    def __init__(self, path: Path = CATALOG_PATH):
+    return dict(WRITER)
+
+
+class Catalog:
+    """The artifacts declared in ``catalog.yaml`` (one place says what flows between stages).
+
+    Which stage writes an artifact is declared by the stage (``Stage.outputs``); the catalog
+    names only writers that are no pipeline stage (``written_by: [import]``). ``writers``
+    replaces the pipeline's for a catalog of other artifacts (tests)."""
+
+    def __init__(self, path: Path = CATALOG_PATH, writers: dict[str, str] | None = None):
         raw = yaml.safe_load(Path(path).read_text())
+        pipeline = pipeline_writers() if writers is None else writers
         self.entries: dict[str, Entry] = {}
         for name, cfg in raw.items():
             meta = (cfg.get("metadata") or {}).get("knoxel") or {}
-            if "stage" not in meta:
-                raise ValueError(f"{path}: {name}: metadata.knoxel.stage is required")
+            if "stage" in meta:
+                raise ValueError(f"{path}: {name}: metadata.knoxel.stage is no longer read; "
+                                 f"declare {name} in the outputs of the stage that writes it")
+            stages = ((pipeline[name],) if name in pipeline else ()) + tuple(meta.get("written_by", ()))
+            if not stages:
+                raise ValueError(f"{path}: {name}: no stage declares it among its outputs "
+                                 f"(nor does metadata.knoxel.written_by name a writer)")
             self.entries[name] = Entry(
                 name=name,
                 kedro={k: v for k, v in cfg.items() if k != "metadata"},
-                stage=meta["stage"],
+                stages=stages,
                 schema=meta.get("schema"),
                 description=meta.get("description", ""),
                 evaluation_only=bool(meta.get("evaluation_only", False)),
-                also_written_by=tuple(meta.get("also_written_by", ())),
             )
+        undeclared = sorted(set(pipeline) - set(self.entries))
+        if undeclared:
+            raise ValueError(f"{path}: stages write artifacts the catalog does not declare: {', '.join(undeclared)}")
 
     def __getitem__(self, name: str) -> Entry:
         try:
@@ -256,6 +274,15 @@ class Store:
             raise InputError(f"{name!r} has no version {version!r} in {self.root}")
         return ArtifactRef(name=name, version=version)
 
+    def content_hash(self, ref: ArtifactRef) -> str:
+        """What the version holds, as a hash kept in its manifest (read, never recomputed: a
+        warm run loads no table). It is the SHA-256 of the file as written: every writer here
+        is deterministic (pyarrow's Parquet holds the schema and library versions, no time;
+        Pillow's PNG and the text and JSON writers hold the data only), so the same data
+        written twice has the same hash. A manifest without one counts as new content."""
+        checksum = self.manifest(ref).get("checksum")
+        return f"sha256:{checksum}" if checksum else f"unhashed:{ref}"
+
     def manifest(self, ref: ArtifactRef) -> dict[str, Any]:
         try:
             return json.loads((self.version_dir(ref) / MANIFEST).read_text())
@@ -281,13 +308,15 @@ class Store:
         return data
 
     # -- writing ------------------------------------------------------------------------
-    def commit(self, stage: str, outputs: dict[str, Any], manifest: dict[str, Any]) -> dict[str, ArtifactRef]:
+    def commit(self, stage: str, outputs: dict[str, Any], manifest: dict[str, Any],
+               expected: Iterable[str] | None = None) -> dict[str, ArtifactRef]:
         """Write one stage run's outputs as new versions, atomically each; returns their refs.
 
         Tables are validated before anything is written. All outputs of one run share one
         version string; ``manifest`` (inputs, params, cache key...) is stored with each.
+        ``expected``: the outputs the stage declares (default: what the catalog says it writes).
         """
-        expected = set(self.catalog.written_by(stage))
+        expected = set(self.catalog.written_by(stage) if expected is None else expected)
         if set(outputs) != expected:
             raise ValueError(f"stage {stage} must write {sorted(expected)}, got {sorted(outputs)}")
         prepared = {}
@@ -360,9 +389,10 @@ class Store:
         raise ArtifactError(f"could not reserve a new version for {names}")
 
     # -- caching support ----------------------------------------------------------------
-    def find_run(self, stage: str, cache_key: str) -> dict[str, ArtifactRef] | None:
-        """The outputs of an earlier complete run of ``stage`` with this cache key, if any."""
-        names = self.catalog.written_by(stage)
+    def find_run(self, stage: str, cache_key: str, outputs: Iterable[str] | None = None) -> dict[str, ArtifactRef] | None:
+        """The outputs of an earlier complete run of ``stage`` with this cache key, if any
+        (``outputs``: what the stage declares; default: what the catalog says it writes)."""
+        names = list(outputs) if outputs else self.catalog.written_by(stage)
         for version in reversed(self.versions(names[0])):
             ref = ArtifactRef(name=names[0], version=version)
             try:

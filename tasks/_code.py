@@ -12,8 +12,13 @@ executor, which ``knoxel/execution/__init__.py`` re-exports, is not code the sim
 A package imported by name (``from knoxel.sim import build_reproduction``) is followed like a
 module: to every module its re-exports name (a lazy package writes them as import statements
 under ``if TYPE_CHECKING:``, which are read here like any other).
-Imports are read statically (``ast``), so an edit to any module a stage can reach changes the
-stage's cache key, and an edit anywhere else does not.
+Package data is code too: a module that reads a file shipped beside it declares it once,
+``PACKAGE_DATA = ("focal_colours.csv",)`` (names relative to the module's folder, string
+literals or module-level string constants), and the file's bytes are part of the code version
+of every stage that can run the module. ``tests/guarantees/test_package_data.py`` checks that
+every data file in the package is declared.
+Imports and declarations are read statically (``ast``), so an edit to any module or data file
+a stage can reach changes the stage's cache key, and an edit anywhere else does not.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from pathlib import Path
 # The top-level packages of this project; imports of anything else (the standard library,
 # numpy, prefect, ...) are versioned by the environment, not by the code version.
 PROJECT_PACKAGES = ("knoxel", "tasks", "flows", "schemas")
+DATA_DECLARATION = "PACKAGE_DATA"  # the module-level name that lists the data files a module reads
 CACHE = "code-versions.json"  # code versions remembered across commands, in knoxel's state folder
 
 
@@ -154,9 +160,49 @@ def module_closure(module: str, root: Path | None = None) -> dict[str, Path]:
     return found
 
 
+@lru_cache(maxsize=4096)
+def _declared_data(path: Path, mtime_ns: int, size: int) -> tuple[str, ...]:
+    """The data files module ``path`` declares in ``PACKAGE_DATA`` (keyed on the file's stat)."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    strings: dict[str, str] = {}
+    for node in tree.body:
+        if not (isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name)):
+            continue
+        target, value = node.targets[0].id, node.value
+        if isinstance(value, ast.Constant) and isinstance(value.value, str):
+            strings[target] = value.value
+        elif target == DATA_DECLARATION:
+            if not isinstance(value, (ast.Tuple, ast.List)):
+                raise ValueError(f"{path}: {DATA_DECLARATION} must be a tuple of file names")
+            names = []
+            for item in value.elts:
+                if isinstance(item, ast.Constant) and isinstance(item.value, str):
+                    names.append(item.value)
+                elif isinstance(item, ast.Name) and item.id in strings:
+                    names.append(strings[item.id])
+                else:
+                    raise ValueError(f"{path}: {DATA_DECLARATION}: {ast.unparse(item)} is not a file name "
+                                     f"(a string, or a string constant defined above it)")
+            return tuple(names)
+    return ()
+
+
+def data_files(closure: dict[str, Path]) -> dict[str, Path]:
+    """The package data the modules of ``closure`` declare, as ``module:file`` -> its path."""
+    out: dict[str, Path] = {}
+    for name, path in closure.items():
+        st = path.stat()
+        for rel in _declared_data(path, st.st_mtime_ns, st.st_size):
+            data = path.parent / rel
+            if not data.is_file():
+                raise FileNotFoundError(f"{path}: declares package data {rel}, which is not there ({data})")
+            out[f"{name}:{rel}"] = data
+    return out
+
+
 def _hash(closure: dict[str, Path]) -> str:
     h = hashlib.sha256()
-    for name, path in sorted(closure.items()):
+    for name, path in [*sorted(closure.items()), *sorted(data_files(closure).items())]:
         h.update(name.encode())
         h.update(b"\0")
         h.update(path.read_bytes())
@@ -166,7 +212,8 @@ def _hash(closure: dict[str, Path]) -> str:
 
 def _stats(closure: dict[str, Path]) -> dict[str, list[int]] | None:
     try:
-        return {str(p): [(st := p.stat()).st_mtime_ns, st.st_size] for p in closure.values()}
+        files = [*closure.values(), *data_files(closure).values()]
+        return {str(p): [(st := p.stat()).st_mtime_ns, st.st_size] for p in files}
     except OSError:
         return None
 
@@ -204,7 +251,8 @@ def _remember(key: str, entry: dict) -> None:
 
 
 def code_version(module: str, root: Path | None = None) -> str:
-    """A hash of the source of every project module ``module`` can execute.
+    """A hash of the source of every project module ``module`` can execute and of the
+    package data those modules declare.
 
     Remembered across commands (``CACHE`` in knoxel's state folder) with the size and
     modification time of every file it covers, as Python keeps its bytecode: any edit to one of

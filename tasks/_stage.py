@@ -1,18 +1,20 @@
 """What every stage has in common: its declaration, its cache key, and its Prefect task.
 
-A stage is declared once (``Stage``): the artifacts it reads, the parameters it depends on,
-and a function ``run(ctx) -> {artifact: data}``; the code it runs is found from its module's
-imports (``tasks._code``), never listed by hand. From that
-declaration ``prefect_task`` makes one typed Prefect task that
+A stage is declared once (``Stage``): the artifacts it reads and writes, the parameters it
+reads, and a function ``run(ctx) -> {artifact: data}``; the code it runs is found from its
+module's imports and the package data they declare (``tasks._code``), never listed by hand.
+Which stage writes an artifact and the order of the stages are derived from these
+declarations (``tasks/__init__.py``). From a declaration ``prefect_task`` makes one typed
+Prefect task that
 
 - takes a ``RunSpec`` and the ``ArtifactRef``s of its inputs (never DataFrames),
-- keys its cache on input versions + parameters + code version (+ the data dir),
-- loads inputs through the store, calls the pure code, commits the outputs atomically,
+- keys on the content hashes of its inputs + its declared parameters + its code version,
+- loads inputs through the store, calls the pure code with exactly its declared parameters
+  (``ConfigView``), commits the outputs atomically,
 - returns the ``ArtifactRef``s of its outputs.
 
-The store is the source of truth for caching: Prefect reports a stage as Cached only when
-the versions it would return are still in the data dir, and a stage whose outputs are in the
-data dir is never run again, even if Prefect's own cache was wiped.
+The store is the cache: a stage whose outputs for its key are in the data dir is never run
+again, and Prefect reports it as Cached; Prefect itself caches nothing (``NO_CACHE``).
 """
 
 from __future__ import annotations
@@ -20,7 +22,6 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-import uuid
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -29,7 +30,7 @@ from typing import Any, Callable
 from pydantic import BaseModel, ConfigDict
 
 from knoxel.config import Config, load_config
-from knoxel.errors import InputError, KnoxelError
+from knoxel.errors import InputError
 from knoxel.scenario import Scenario, load_scenario
 from knoxel.store import ArtifactRef, Store
 from knoxel.tasks._blind import BlindContext, Known, blind_loader
@@ -77,6 +78,7 @@ class StageContext:
     spec: RunSpec
     params: dict[str, Any]
     inputs: dict[str, ArtifactRef]
+    config: "ConfigView"  # the parameters the stage declared, and no others
     # facts of this run a stage reports in its manifest (the simulator: attempts per demonstration)
     notes: dict[str, Any] = field(default_factory=dict)
 
@@ -91,19 +93,107 @@ class StageContext:
             raise PermissionError(f"stage {self.stage.name} may not read the scenario")
         return self.spec.scenario
 
-    @property
-    def config(self) -> Config:
-        return self.spec.config
+
+class UndeclaredParameter(PermissionError):
+    """A stage read a parameter it did not declare: its cache key would not hold it. Always a
+    bug in the stage, never the user's fault, so it is not a ``KnoxelError``."""
+
+
+def _declared_sections(declared: tuple[str, ...]) -> dict[str, set[str] | None]:
+    """``("learn.linkage", "sim")`` -> ``{"learn": {"linkage"}, "sim": None}`` (None: the whole section)."""
+    sections: dict[str, set[str] | None] = {}
+    for name in declared:
+        section, _, field_name = name.partition(".")
+        if not field_name:
+            sections[section] = None
+        elif sections.get(section, set()) is not None:
+            sections.setdefault(section, set()).add(field_name)
+    return sections
+
+
+class SectionView:
+    """One parameter section as a stage sees it: the fields it declared, nothing else."""
+
+    __slots__ = ("_stage", "_section", "_model", "_fields")
+
+    def __init__(self, stage: str, section: str, model: BaseModel, fields: set[str]):
+        for key, value in (("_stage", stage), ("_section", section), ("_model", model), ("_fields", frozenset(fields))):
+            object.__setattr__(self, key, value)
+
+    def __getattr__(self, name: str) -> Any:  # only reached for names that are not slots
+        if name.startswith("__"):
+            raise AttributeError(name)
+        if name not in self._fields:
+            raise UndeclaredParameter(f"stage {self._stage} reads parameter {self._section}.{name} but does not "
+                                      f"declare it (it declares {', '.join(sorted(self._fields))} of {self._section})")
+        return getattr(self._model, name)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise UndeclaredParameter(f"stage {self._stage}: its parameters are read-only")
+
+
+class ConfigView:
+    """The config as a stage's code gets it: only the parameters its ``Stage.config`` declares
+    (a section declared whole is its pydantic model; a field-wise one a ``SectionView``)."""
+
+    __slots__ = ("_stage", "_config", "_sections")
+
+    def __init__(self, stage: str, config: Config, declared: tuple[str, ...]):
+        sections = _declared_sections(declared)
+        for section, fields in sections.items():
+            model = config.sections.get(section)
+            unknown = sorted((fields or set()) - set(type(model).model_fields)) if model is not None else [section]
+            if unknown:
+                raise UndeclaredParameter(f"stage {stage} declares parameters the config does not have: "
+                                          f"{', '.join(f'{section}.{u}' for u in unknown)}")
+        for key, value in (("_stage", stage), ("_config", config), ("_sections", sections)):
+            object.__setattr__(self, key, value)
+
+    def __getattr__(self, section: str) -> Any:
+        if section.startswith("__"):
+            raise AttributeError(section)
+        if section not in self._sections:
+            raise UndeclaredParameter(f"stage {self._stage} reads parameter section {section!r} but declares "
+                                      f"none of it (it declares {', '.join(sorted(self._sections)) or 'no parameters'})")
+        fields = self._sections[section]
+        model = self._config.sections[section]
+        return model if fields is None else SectionView(self._stage, section, model, fields)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise UndeclaredParameter(f"stage {self._stage}: its parameters are read-only")
+
+    def values(self) -> dict[str, Any]:
+        """The declared parameters' values by declared name (what the cache key holds)."""
+        out: dict[str, Any] = {}
+        for section, fields in sorted(self._sections.items()):
+            dumped = self._config.section_dict(section)
+            if fields is None:
+                out[section] = dumped
+            else:
+                out.update({f"{section}.{f}": dumped[f] for f in sorted(fields)})
+        return out
+
+
+def _no_facts(_: Any) -> dict[str, Any]:
+    return {}
 
 
 @dataclass(frozen=True)
 class Stage:
-    """One stage of the pipeline, declared once."""
+    """One stage of the pipeline, declared once: what it reads, writes and depends on.
+
+    ``config`` names the parameters its code reads (``"learn.linkage"``, or ``"keyframes"`` for a
+    whole section); they are in its cache key and are all its code gets (``ConfigView``).
+    ``params`` computes the further facts of the run it depends on (desk places, the camera's
+    noise) from a ``Known`` when it is blind, from the ``RunSpec`` otherwise.
+    """
 
     name: str
     inputs: tuple[str, ...]
-    params: Callable[[Any], dict[str, Any]]  # of a ``Known`` when blind, of the ``RunSpec`` otherwise
     run: Callable[[Any], dict[str, Any]]     # of a ``BlindContext`` when blind, of a ``StageContext`` otherwise
+    outputs: tuple[str, ...] = ()
+    config: tuple[str, ...] = ()
+    params: Callable[[Any], dict[str, Any]] = _no_facts
     reads_scenario: bool = False
     reads_truth: bool = False
     description: str = ""
@@ -113,35 +203,44 @@ class Stage:
         """A stage that neither drives the simulator nor evaluates: it learns, plans, or writes PDDL."""
         return not (self.reads_scenario or self.reads_truth)
 
+    def config_view(self, spec: RunSpec) -> ConfigView:
+        return ConfigView(self.name, spec.config, self.config)
+
     def parameters(self, spec: RunSpec) -> dict[str, Any]:
-        """The stage's parameters; a blind stage's are computed from what it may know only."""
-        return self.params(spec.known() if self.blind else spec)
+        """The stage's declared parameters and facts; a blind stage's facts come from what it may know only."""
+        view = self.config_view(spec)
+        facts = self.params(Known.of(spec.scenario, view) if self.blind else spec)
+        values = view.values()
+        clash = sorted(set(facts) & set(values))
+        if clash:
+            raise ValueError(f"stage {self.name}: facts {clash} have the names of declared parameters")
+        return {**facts, **values}
 
     def context(self, spec: RunSpec, params: dict[str, Any], inputs: dict[str, ArtifactRef]):
         """The object the stage's ``run`` gets."""
+        view = self.config_view(spec)
         if not self.blind:
-            return StageContext(stage=self, spec=spec, params=params, inputs=dict(inputs))
+            return StageContext(stage=self, spec=spec, params=params, inputs=dict(inputs), config=view)
         store = spec.store
         hidden = {e.name for e in store.catalog if e.evaluation_only}
-        return BlindContext(self.name, params, spec.config, blind_loader(self.name, inputs, hidden, store.load))
-
-    @property
-    def outputs(self) -> list[str]:
-        from knoxel.store import Catalog
-
-        return Catalog().written_by(self.name)
+        return BlindContext(self.name, params, view, blind_loader(self.name, inputs, hidden, store.load))
 
     def code_version(self, root: Path | None = None) -> str:
-        """A hash of every project module the stage's module can execute (``tasks._code``);
-        ``root`` is the folder holding the project's packages (default: this one)."""
+        """A hash of every project module the stage's module can execute and of the package
+        data those modules declare (``tasks._code``); ``root`` is the folder holding the
+        project's packages (default: this one)."""
         return code_version(self.run.__module__, root)
 
-    def cache_key(self, spec: RunSpec, inputs: dict[str, ArtifactRef], params: dict[str, Any],
+    def cache_key(self, spec: RunSpec | None, inputs: dict[str, ArtifactRef], params: dict[str, Any],
                   root: Path | None = None) -> str:
+        """Of the *content* of its inputs (each version's content hash, kept in its manifest:
+        no table is read), its parameters and its code: a rerun upstream that writes the same
+        bytes again leaves this key, and so this stage, unchanged."""
+        store = spec.store if inputs else None
         blob = json.dumps(
             {
                 "stage": self.name,
-                "inputs": {k: v.version for k, v in sorted(inputs.items())},
+                "inputs": {k: store.content_hash(v) for k, v in sorted(inputs.items())},
                 "params": params,
                 "code": self.code_version(root),
             },
@@ -169,7 +268,7 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
     params = stage.parameters(spec)
     key = stage.cache_key(spec, inputs, params)
     store = spec.store
-    found = store.find_run(stage.name, key)
+    found = store.find_run(stage.name, key, stage.outputs)
     if found is not None:
         return found, False
     ctx = stage.context(spec, params, inputs)
@@ -182,6 +281,7 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
     notes = {} if stage.blind else ctx.notes  # only a seeing stage (the simulator) reports facts of its run
     manifest = {
         "inputs": {k: v.version for k, v in inputs.items()},
+        "input_content": {k: store.content_hash(v) for k, v in inputs.items()},
         "params": params,
         "code_version": code,
         "cache_key": key,
@@ -189,26 +289,17 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
         "scenario": spec.scenario_path,
         **({"notes": notes} if notes else {}),
     }
-    return store.commit(stage.name, outputs, manifest), True
+    return store.commit(stage.name, outputs, manifest, expected=stage.outputs), True
 
 
 def prefect_task(stage: Stage):
-    """The Prefect task of a stage (see the module docstring)."""
-    from prefect import task
-    from prefect.states import Completed
+    """The Prefect task of a stage (see the module docstring).
 
-    def cache_key_fn(_ctx, parameters: dict[str, Any]) -> str | None:
-        spec: RunSpec = parameters["spec"]
-        inputs: dict[str, ArtifactRef] = parameters["inputs"]
-        try:
-            key = stage.cache_key(spec, inputs, stage.parameters(spec))
-        except KnoxelError:
-            return None
-        scoped = hashlib.sha256(f"{Path(spec.data_dir).resolve()}|{key}".encode()).hexdigest()
-        # Only a run whose versions are still in the data dir may be served from Prefect's cache.
-        if spec.store.find_run(stage.name, key) is None:
-            return f"{stage.name}-{scoped}-{uuid.uuid4().hex}"
-        return f"{stage.name}-{scoped}"
+    The store is the cache (``NO_CACHE``: Prefect keeps no key and no result of its own); a
+    stage found there ends in a Completed state named Cached, which is what Prefect's UI shows."""
+    from prefect import task
+    from prefect.cache_policies import NO_CACHE
+    from prefect.states import Completed
 
     def body(spec: RunSpec, inputs: dict[str, ArtifactRef]) -> dict[str, ArtifactRef]:
         refs, ran = execute_stage(stage, spec, inputs)
@@ -218,10 +309,4 @@ def prefect_task(stage: Stage):
 
     body.__name__ = stage.name
     body.__doc__ = stage.description
-    return task(
-        body,
-        name=stage.name,
-        cache_key_fn=cache_key_fn,
-        persist_result=True,
-        retries=0,
-    )
+    return task(body, name=stage.name, cache_policy=NO_CACHE, persist_result=False, retries=0)

@@ -15,6 +15,6 @@ def run(ctx: StageContext) -> dict:
 
 
 STAGE = Stage(
-    name="camera", inputs=("true_poses",), params=params, run=run, reads_truth=True,
+    name="camera", inputs=("true_poses",), outputs=("frames",), params=params, run=run, reads_truth=True,
     description="the simulated camera: true positions plus Gaussian noise per axis",
 )

@@ -1,11 +1,7 @@
 """Stage `clusters`: cluster knoxels checked against the relation prototypes (4.8)."""
 
-from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._blind import BlindContext
 from knoxel.tasks._stage import Stage
-
-
-def params(known: Known) -> dict:
-    return {}
 
 
 def run(ctx: BlindContext) -> dict:
@@ -15,6 +11,6 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="clusters", inputs=("knoxels", "projections", "memberships"), params=params, run=run,
+    name="clusters", inputs=("knoxels", "projections", "memberships"), outputs=("clusters",), run=run,
     description="cluster knoxels, prototype membership, kept clusters",
 )

@@ -1,11 +1,7 @@
 """Stage `concepts`: ground kept clusters to symbols and words (4.9)."""
 
-from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._blind import BlindContext
 from knoxel.tasks._stage import Stage
-
-
-def params(known: Known) -> dict:
-    return known.config.section_dict("learn")
 
 
 def run(ctx: BlindContext) -> dict:
@@ -18,6 +14,7 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="concepts", inputs=("knoxels", "projections", "memberships", "clusters"), params=params, run=run,
+    name="concepts", inputs=("knoxels", "projections", "memberships", "clusters"),
+    outputs=("concepts", "concept_plot"), config=("learn.place_decimals",), run=run,
     description="grounded concepts with their wording, and the knoxel/cluster figure",
 )

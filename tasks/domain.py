@@ -1,11 +1,7 @@
 """Stage `domain`: the PDDL2.1 world model (section 4.2), written once from its model."""
 
-from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._blind import BlindContext
 from knoxel.tasks._stage import Stage
-
-
-def params(known: Known) -> dict:
-    return {"costs": known.config.section_dict("planning")["costs"]}
 
 
 def run(ctx: BlindContext) -> dict:
@@ -15,6 +11,6 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="domain", inputs=(), params=params, run=run,
+    name="domain", inputs=(), outputs=("domain",), config=("planning.costs",), run=run,
     description="the PDDL domain: desks, a robot, pick/place/move with costs, capacity and amount",
 )

@@ -14,8 +14,6 @@ def params(spec: RunSpec) -> dict:
     reproduction = {k: v for k, v in s["reproduction"].items() if k != "expect"}
     return {
         "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
-        "sim": spec.config.section_dict("sim"), "execution": spec.config.section_dict("execution"),
-        "planning": spec.config.section_dict("planning"),  # replanning uses the planner
         **problem_stage.params(spec.known()),
     }
 
@@ -50,6 +48,9 @@ def run(ctx: StageContext) -> dict:
 
 
 STAGE = Stage(
-    name="execute", inputs=("plan", "concepts"), params=params, run=run, reads_scenario=True,
+    name="execute", inputs=("plan", "concepts"),
+    outputs=("execution_log", "final_scene", "final_truth", "scene_before", "scene_after"),
+    config=("sim", "execution", "planning"),  # replanning uses the planner
+    params=params, run=run, reads_scenario=True,
     description="the learning robot executes the plan, checking each effect by perception, replanning",
 )

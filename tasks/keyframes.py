@@ -1,11 +1,7 @@
 """Stage `keyframes`: object manipulation units and key frames from the camera frames (4.5)."""
 
-from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._blind import BlindContext
 from knoxel.tasks._stage import Stage
-
-
-def params(known: Known) -> dict:
-    return known.config.section_dict("keyframes")
 
 
 def run(ctx: BlindContext) -> dict:
@@ -20,6 +16,7 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="keyframes", inputs=("frames", "objects"), params=params, run=run,
+    name="keyframes", inputs=("frames", "objects"), outputs=("omus", "keyframes", "speed_plot"),
+    config=("keyframes",), run=run,
     description="speeds, OMUs and key frames with averaged positions",
 )

@@ -18,6 +18,6 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="knoxels", inputs=("keyframes", "objects"), params=params, run=run,
+    name="knoxels", inputs=("keyframes", "objects"), outputs=("knoxels",), config=("sim.desk_height",), params=params, run=run,
     description="knoxels: source/target properties and their spatial relation",
 )

@@ -20,6 +20,6 @@ def run(ctx: StageContext) -> dict:
 
 STAGE = Stage(
     name="outcome", inputs=("final_scene", "final_truth", "concepts", "goals", "plan", "execution_log"),
-    params=params, run=run, reads_truth=True,
+    outputs=("outcome",), config=("planning.costs",), params=params, run=run, reads_truth=True,
     description="goal satisfied (perceived and true), relations, plan figures",
 )

@@ -7,7 +7,7 @@ from knoxel.tasks._stage import Stage
 
 
 def params(known: Known) -> dict:
-    return {**problem_stage.params(known), "planning": known.config.section_dict("planning")}
+    return problem_stage.params(known)
 
 
 def run(ctx: BlindContext) -> dict:
@@ -20,6 +20,7 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="plan", inputs=("scene", "concepts", "problem", "domain"), params=params, run=run,
+    name="plan", inputs=("scene", "concepts", "problem", "domain"), outputs=("plan",), config=("planning",),
+    params=params, run=run,
     description="plan with the chosen planner and validate the plan against domain and problem",
 )

@@ -10,8 +10,6 @@ def params(known: Known) -> dict:
         "name": known.name,
         "robot_desk": known.robot_desk,
         "desk_origins": {desk: list(xy) for desk, xy in known.desks},
-        # the action costs are part of the written problem; the planner's choice and time limit are not
-        "costs": known.config.section_dict("planning")["costs"],
     }
 
 
@@ -29,6 +27,8 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="problem", inputs=("scene", "concepts"), params=params, run=run,
+    name="problem", inputs=("scene", "concepts"), outputs=("problem", "goals"),
+    # the action costs are part of the written problem; the planner's choice and time limit are not
+    config=("planning.costs",), params=params, run=run,
     description="problem.pddl from the perceived scene and the concepts; the formula chosen per concept",
 )

@@ -1,11 +1,7 @@
 """Stage `projections`: search projections from concrete to general for clusters (4.7)."""
 
-from knoxel.tasks._blind import BlindContext, Known
+from knoxel.tasks._blind import BlindContext
 from knoxel.tasks._stage import Stage
-
-
-def params(known: Known) -> dict:
-    return known.config.section_dict("learn")
 
 
 def run(ctx: BlindContext) -> dict:
@@ -16,6 +12,7 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="projections", inputs=("knoxels",), params=params, run=run,
+    name="projections", inputs=("knoxels",), outputs=("projections", "memberships"),
+    config=("learn.distance_threshold", "learn.linkage", "learn.min_events", "learn.discrete_weight"), run=run,
     description="the projection search: which projections yield clusters, and their members",
 )

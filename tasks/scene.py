@@ -9,7 +9,6 @@ def params(spec: RunSpec) -> dict:
     reproduction = {k: v for k, v in s["reproduction"].items() if k != "expect"}
     return {
         "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
-        "sim": spec.config.section_dict("sim"), "n_frames": spec.config.execution.n_frames,
     }
 
 
@@ -22,13 +21,13 @@ def run(ctx: StageContext) -> dict:
     world = build_reproduction(ctx.scenario, ctx.config.sim)
     try:
         scene = perceive_scene(world, p["vision"]["sigma"], derive_seed(p["seed"], "scene"),
-                               n_frames=p["n_frames"], fps=p["vision"]["fps"])
+                               n_frames=ctx.config.execution.n_frames, fps=p["vision"]["fps"])
     finally:
         world.close()
     return {"scene": scene}
 
 
 STAGE = Stage(
-    name="scene", inputs=(), params=params, run=run, reads_scenario=True,
+    name="scene", inputs=(), outputs=("scene",), config=("sim", "execution.n_frames"), params=params, run=run, reads_scenario=True,
     description="the learning robot perceives the reproduction scene",
 )

@@ -9,7 +9,7 @@ def params(spec: RunSpec) -> dict:
     # The learner's later stages do not depend on the reproduction or the expect block.
     return {
         "desks": s["desks"], "demonstrations": s["demonstrations"], "seed": s["seed"],
-        "fps": s["vision"]["fps"], "sim": spec.config.section_dict("sim"),
+        "fps": s["vision"]["fps"],
     }
 
 
@@ -22,6 +22,6 @@ def run(ctx: StageContext) -> dict:
 
 
 STAGE = Stage(
-    name="simulate", inputs=(), params=params, run=run, reads_scenario=True,
+    name="simulate", inputs=(), outputs=("true_poses", "objects", "demo_steps"), config=("sim",), params=params, run=run, reads_scenario=True,
     description="pybullet: the demonstrating robot carries out every demonstration step",
 )

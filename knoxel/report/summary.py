@@ -27,9 +27,8 @@ from typing import Any, Iterable, Mapping
 from knoxel.errors import InputError, KnoxelError
 from knoxel.store import ArtifactRef, Store
 
-# every stage of the chain, in order (tasks.ORDER, repeated so the report needs no Prefect)
-STAGE_ORDER = ["simulate", "camera", "keyframes", "knoxels", "projections", "clusters", "concepts",
-               "scene", "domain", "problem", "plan", "execute", "outcome"]
+from knoxel.tasks import ORDER as STAGE_ORDER  # every stage of the chain, in order (derived; imports no Prefect)
+
 FIGURES = ["speed_plot", "concept_plot", "scene_before", "scene_after"]
 FACT_ARTIFACTS = ("concepts", "goals", "plan", "outcome")  # what ``_gather`` reads
 

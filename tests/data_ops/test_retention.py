@@ -16,17 +16,19 @@ from knoxel.store import ArtifactRef, Catalog, Store
 from tests.data_ops.helpers import tree
 
 CATALOG = """
-a: {type: json.JSONDataset, filepath: a.json, metadata: {knoxel: {stage: sa, description: first}}}
-b: {type: json.JSONDataset, filepath: b.json, metadata: {knoxel: {stage: sb, description: from a}}}
-b2: {type: json.JSONDataset, filepath: b2.json, metadata: {knoxel: {stage: sb, description: sibling of b}}}
-c: {type: json.JSONDataset, filepath: c.json, metadata: {knoxel: {stage: sc, description: from b}}}
+a: {type: json.JSONDataset, filepath: a.json, metadata: {knoxel: {description: first}}}
+b: {type: json.JSONDataset, filepath: b.json, metadata: {knoxel: {description: from a}}}
+b2: {type: json.JSONDataset, filepath: b2.json, metadata: {knoxel: {description: sibling of b}}}
+c: {type: json.JSONDataset, filepath: c.json, metadata: {knoxel: {description: from b}}}
 """
 
 
 @pytest.fixture
 def store(tmp_path):
     (tmp_path / "catalog.yaml").write_text(CATALOG)
-    return Store(tmp_path / "data", catalog=Catalog(tmp_path / "catalog.yaml"))
+    # its writers as stages would declare them (Stage.outputs)
+    writers = {"a": "sa", "b": "sb", "b2": "sb", "c": "sc"}
+    return Store(tmp_path / "data", catalog=Catalog(tmp_path / "catalog.yaml", writers=writers))
 
 
 def commit(store, stage, inputs=None, tag=0):

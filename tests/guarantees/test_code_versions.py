@@ -18,7 +18,6 @@ import json
 from pathlib import Path
 
 import pytest
-import yaml
 
 from knoxel.tasks import ORDER, STAGES
 from knoxel.store import ArtifactRef
@@ -117,8 +116,7 @@ def _runs(module: str, root: Path) -> set[Path]:
 
 def _downstream(direct: set[str]) -> set[str]:
     """``direct`` and every stage that reads (transitively) an artifact one of them writes."""
-    catalog = yaml.safe_load((ROOT / "catalog.yaml").read_text())
-    writer = {name: entry["metadata"]["knoxel"]["stage"] for name, entry in catalog.items()}
+    writer = {artifact: name for name, stage in STAGES.items() for artifact in stage.outputs}  # as declared
     result = set(direct)
     for name in ORDER:  # pipeline order: every writer comes before its readers
         if any(writer.get(i) in result for i in STAGES[name].inputs):
