@@ -10,6 +10,7 @@ draws it, and a focal colour moved reruns the colour-dependent stages and change
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pandas as pd
@@ -81,8 +82,16 @@ def test_every_data_file_of_the_package_is_declared_by_the_module_that_reads_it(
             continue
         module = ".".join(source.relative_to(package.parent).with_suffix("").parts)
         declared |= {(source.parent / f).resolve() for f in importlib.import_module(module).PACKAGE_DATA}
-    shipped = {p.resolve() for p in package.rglob("*") if p.is_file() and p.suffix not in (".py", ".pyc")
-               and not any(part.is_symlink() for part in [p, *p.parents] if package in part.parents or part == p)}
+    # the catalog and the scenarios are shipped for the commands (knoxel.resources), not read by
+    # a stage's code: a stage's key holds the scenario facts it reads, the catalog only says where
+    # versions are and which schema checks them
+    not_code = {package / "catalog.yaml", package / "scenarios", package / "tasks", package / "flows", package / "schemas"}
+    shipped = set()
+    for folder, dirs, files in os.walk(package):
+        here = Path(folder)
+        dirs[:] = [d for d in dirs if d != "__pycache__" and here / d not in not_code]
+        shipped |= {(here / f).resolve() for f in files
+                    if not f.endswith((".py", ".pyc")) and here / f not in not_code}
     assert shipped, "the check sees the package's data files"
     assert shipped <= declared, f"undeclared package data: {sorted(str(p) for p in shipped - declared)}"
 
