@@ -97,8 +97,15 @@ def run_records(data: Path) -> list[dict]:
     return [json.loads(f.read_text()) for f in sorted(d.glob("*.json"))] if d.is_dir() else []
 
 
+def _same_bytes(data: Path, name: str, v1: str, v2: str) -> bool:
+    entry = CATALOG[name]
+    files = [data / entry.kedro["filepath"] / v / entry.filename for v in (v1, v2)]
+    return all(f.is_file() for f in files) and files[0].read_bytes() == files[1].read_bytes()
+
+
 def lineage_problems(data: Path, record: dict) -> list[str]:
-    """A run record's versions exist, and each one was made from the record's own inputs."""
+    """A run record's versions exist, and each one was made from the record's own inputs (or
+    from a version of them with the same bytes)."""
     problems = []
     versions = record.get("artifacts", {})
     for name, v in versions.items():
@@ -108,7 +115,9 @@ def lineage_problems(data: Path, record: dict) -> list[str]:
             continue
         m = json.loads(mpath.read_text())
         for inp, iv in (m.get("inputs") or {}).items():
-            if inp in versions and versions[inp] != iv:
+            # keys are by content: a stage found in the store may have been made from another
+            # version of its input with the same bytes (two racing runs both wrote it)
+            if inp in versions and versions[inp] != iv and not _same_bytes(data, inp, versions[inp], iv):
                 problems.append(f"run record pairs {name}@{v} with {inp}@{versions[inp]}, "
                                 f"but {name}@{v} was made from {inp}@{iv}")
     return problems
