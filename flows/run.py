@@ -7,9 +7,7 @@ from prefect import flow
 from knoxel import orchestrator
 from knoxel.errors import KnoxelError
 from knoxel.flows._trace import Trace
-from knoxel.flows.learn import learn_steps
 from knoxel.flows.publish import publish_run, run_summary
-from knoxel.flows.reproduce import reproduce_steps
 from knoxel.store import ArtifactRef
 from knoxel.tasks import ORDER, STAGES, RunSpec
 
@@ -65,7 +63,8 @@ def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Tr
     error: BaseException | None = None
     with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
         try:
-            reproduce_steps(learn_steps(trace))
+            for name in ORDER:  # the order derived from the stages' declarations
+                trace.step(name)
         except BaseException as e:
             error = e
             raise

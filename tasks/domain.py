@@ -15,7 +15,8 @@ def run(ctx: BlindContext) -> dict:
 
 
 STAGE = Stage(
-    name="domain", inputs=("scene", "concepts"), params=problem_stage.params, run=run,
+    name="domain", inputs=("scene", "concepts"), outputs=("domain",), config=("planning.costs",),
+    params=problem_stage.params, run=run,
     description="the PDDL domain: desks, a robot, pick/place/move with costs, capacity and amount, "
                 "over the types the problem has objects of",
 )
