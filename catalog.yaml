@@ -13,6 +13,12 @@ true_poses:
   metadata: {knoxel: {stage: simulate, schema: true_poses, evaluation_only: true,
     description: "the simulator's exact object poses at each camera frame of every demonstration"}}
 
+body_states:
+  type: pandas.ParquetDataset
+  filepath: body_states.parquet
+  metadata: {knoxel: {stage: simulate, schema: body_states, evaluation_only: true,
+    description: "every movable body's pose and joint positions (objects and robot) at each recorded frame, for the camera stage's renders"}}
+
 objects:
   type: pandas.ParquetDataset
   filepath: objects.parquet
@@ -29,7 +35,7 @@ frames:
   type: pandas.ParquetDataset
   filepath: frames.parquet
   metadata: {knoxel: {stage: camera, also_written_by: [import], schema: frames,
-    description: "noisy object positions as the camera delivers them (eq. 2)"}}
+    description: "object positions the camera measured in rendered depth images (vision.model rendered) or true ones plus noise (eq2); an object not perceived in a frame has no row"}}
 
 omus:
   type: pandas.ParquetDataset

@@ -73,8 +73,21 @@ def rgb_to_hsv(rgb: np.ndarray) -> np.ndarray:
     return out if np.ndim(rgb) > 1 else out[0]
 
 
+UNSEEN = "unseen"  # the colour constant of an object whose colour no camera measured
+
+
 def ground_colour(rgb: np.ndarray, prototypes: tuple[Prototype, ...] = FOCAL_COLOURS) -> list[str]:
-    """The focal colour constant of each RGB colour (shape (3,) or (m, 3)) by nearest prototype."""
-    hsv = np.atleast_2d(rgb_to_hsv(rgb))
-    names, _ = nearest_prototype(hsv, prototypes)
+    """The focal colour constant of each RGB colour (shape (3,) or (m, 3)) by nearest prototype.
+
+    A colour with a NaN channel (an object no camera saw) is grounded as ``UNSEEN``."""
+    rgb2 = np.atleast_2d(np.asarray(rgb, dtype=float))
+    unseen = np.isnan(rgb2).any(axis=1)
+    if not unseen.any():
+        names, _ = nearest_prototype(np.atleast_2d(rgb_to_hsv(rgb)), prototypes)
+        return names
+    names = [UNSEEN] * len(rgb2)
+    if (~unseen).any():
+        seen, _ = nearest_prototype(np.atleast_2d(rgb_to_hsv(rgb2[~unseen])), prototypes)
+        for k, name in zip(np.flatnonzero(~unseen), seen):
+            names[k] = name
     return names

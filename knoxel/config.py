@@ -26,9 +26,11 @@ def _sections() -> dict[str, type[BaseModel]]:
     from knoxel.learn.params import LearnParams
     from knoxel.planning.params import PlanningParams
     from knoxel.sim.params import SimParams
+    from knoxel.sim.vision_params import VisionParams
 
     return {
         "sim": SimParams,
+        "vision": VisionParams,
         "keyframes": KeyframeParams,
         "learn": LearnParams,
         "planning": PlanningParams,

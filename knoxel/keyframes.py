@@ -150,7 +150,8 @@ def adapted(frames: pd.DataFrame, params: KeyframeParams | None = None) -> Keyfr
     r = max(1.0, sigma / np.sqrt(step) / s0)
     update = dict(noise_adaptive=False, block_average=True,
                   lowess_window_s=params.lowess_window_s * r ** (2 / 3),
-                  n_average=int(np.ceil(params.n_average * (sigma / s0) ** 2)))
+                  n_average=int(np.ceil(params.n_average * (sigma / s0) ** 2)),
+                  average_s=params.average_s * (sigma / s0) ** 2)
     if params.lowess_frac is not None:
         update["lowess_frac"] = min(1.0, params.lowess_frac * r ** (2 / 3))
     return params.model_copy(update=update)
@@ -336,18 +337,34 @@ def keyframe_positions(frames: pd.DataFrame, omus: pd.DataFrame, params: Keyfram
             k = int(np.argmin(np.abs(frame_times["time"].to_numpy() - omu.key_time)))
             key_frame, key_time = int(frame_times["frame"].iloc[k]), float(frame_times["time"].iloc[k])
             window = frame_times.iloc[k:k + params.n_average]
+            window = window[window["time"] < key_time + params.average_s]
             if j + 1 < len(starts):
                 window = window[window["time"] < starts[j + 1]]
             if window.empty:
                 window = frame_times.iloc[k:k + 1]
-            sel = fd[fd["frame"].isin(window["frame"])]
-            mean = sel.groupby("object_id", sort=True)[list(AXES)].mean()
+            mean = _window_mean(fd, window, key_time)
             for obj, pos in mean.iterrows():
                 rows.append({"demo": demo, "keyframe": int(omu.omu), "frame": key_frame, "time": key_time,
                              "object_id": obj, "x": pos["x"], "y": pos["y"], "z": pos["z"],
                              "is_source": obj == omu.source_id})
     cols = list(Keyframes.to_schema().columns)
     return Keyframes.validate(pd.DataFrame(rows, columns=cols))
+
+
+def _window_mean(fd: pd.DataFrame, window: pd.DataFrame, key_time: float) -> pd.DataFrame:
+    """Per object, its mean position over the window's frames; an object the camera did not
+    perceive in them is where it was last perceived before the key frame, else first after."""
+    sel = fd[fd["frame"].isin(window["frame"])]
+    mean = sel.groupby("object_id", sort=True)[list(AXES)].mean()
+    missing = sorted(set(fd["object_id"]) - set(mean.index))
+    if not missing:
+        return mean
+    rest = fd[fd["object_id"].isin(missing)]
+    before, after = rest[rest["time"] < key_time], rest[rest["time"] >= key_time]
+    last = before.sort_values("frame").groupby("object_id").tail(1)
+    first = after[~after["object_id"].isin(last["object_id"])].sort_values("frame").groupby("object_id").head(1)
+    filled = pd.concat([last, first]).set_index("object_id")[list(AXES)]
+    return pd.concat([mean, filled]).sort_index()
 
 
 def estimate_noise(frames: pd.DataFrame, params: KeyframeParams | None = None) -> float:

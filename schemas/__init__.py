@@ -4,7 +4,7 @@
 against its schema when a stage writes it and again when any stage reads it.
 """
 
-from knoxel.schemas.frames import Frames, TruePoses
+from knoxel.schemas.frames import BodyStates, Frames, TruePoses
 from knoxel.schemas.objects import Objects, Scene
 from knoxel.schemas.demo_steps import DemoSteps
 from knoxel.schemas.keyframes import Keyframes, Omus
@@ -17,6 +17,7 @@ from knoxel.schemas.sweep import Sweep
 SCHEMAS = {
     "frames": Frames,
     "true_poses": TruePoses,
+    "body_states": BodyStates,
     "objects": Objects,
     "scene": Scene,
     "demo_steps": DemoSteps,

@@ -18,9 +18,10 @@ class _ObjectKnowledge(Table):
     size_y: Series[float] = col("known outer extent along the object's y (m)", gt=0)
     size_z: Series[float] = col("known outer extent along z (m)", gt=0)
     capacity: Series["Int64"] = col("how many objects a pallet holds; null for other shapes", nullable=True, ge=1)
-    r: Series[float] = col("perceived colour, red channel as the camera sees it [0, 1]", ge=0, le=1)
-    g: Series[float] = col("perceived colour, green channel [0, 1]", ge=0, le=1)
-    b: Series[float] = col("perceived colour, blue channel [0, 1]", ge=0, le=1)
+    r: Series[float] = col("perceived colour, red channel: median of the object's own visible pixels [0, 1]; "
+                           "NaN when no camera saw it", ge=0, le=1, nullable=True)
+    g: Series[float] = col("perceived colour, green channel [0, 1]; NaN when unseen", ge=0, le=1, nullable=True)
+    b: Series[float] = col("perceived colour, blue channel [0, 1]; NaN when unseen", ge=0, le=1, nullable=True)
 
 
 class Objects(_ObjectKnowledge):
@@ -32,9 +33,13 @@ class Objects(_ObjectKnowledge):
 class Scene(_ObjectKnowledge):
     """A scene as the robot perceives it (reproduction: before or after execution).
 
-    Positions are camera measurements averaged over several frames; colours are perceived.
+    Positions are camera measurements averaged over the frames of a look the object was
+    perceived in; an object the look did not perceive is where the robot last saw it (``seen``
+    false); one never seen has no row. Colours are perceived.
     """
 
-    x: Series[float] = col("perceived centre, world frame (m)")
+    x: Series[float] = col("perceived centre (of a prism: of its triangle), world frame (m); where last seen when not seen")
     y: Series[float] = col("perceived centre, world frame (m)")
     z: Series[float] = col("perceived centre, world frame (m)")
+    seen: Series[bool] = col("the object was perceived in this look")
+    last_seen: Series[float] = col("simulated time of the look that last perceived it (s)", ge=0)

@@ -1,20 +1,37 @@
-"""Stage `camera`: what the simulated camera reports of the demonstrations (eq. 2 noise)."""
+"""Stage `camera`: what the desk cameras report of the demonstrations.
 
+``vision.model`` "rendered" (the default): the recorded physics re-rendered as RGB-D images and
+measured (``knoxel.sim.recorded_camera``); "eq2": the true positions plus Gaussian noise of
+the scenario's sigma (the paper's eq. 2).
+"""
+
+from knoxel.scenario import scenario_fingerprint
 from knoxel.tasks._stage import RunSpec, Stage, StageContext
 
 
 def params(spec: RunSpec) -> dict:
+    s = scenario_fingerprint(spec.scenario)
     v = spec.scenario.vision
-    return {"sigma": v.sigma, "drop_rate": v.drop_rate, "seed": spec.scenario.seed}
+    out = {"sigma": v.sigma, "drop_rate": v.drop_rate, "seed": spec.scenario.seed,
+           "vision": spec.config.section_dict("vision")}
+    if spec.config.vision.model == "rendered":
+        out.update(desks=s["desks"], demonstrations=s["demonstrations"], sim=spec.config.section_dict("sim"))
+    return out
 
 
 def run(ctx: StageContext) -> dict:
-    from knoxel.sim.camera import observe
+    from knoxel.sim.camera import drop_frames, observe
 
-    return {"frames": observe(ctx.load("true_poses"), ctx.params["sigma"], ctx.params["seed"], ctx.params["drop_rate"])}
+    p = ctx.params
+    if ctx.config.vision.model == "eq2":
+        return {"frames": observe(ctx.load("true_poses"), p["sigma"], p["seed"], p["drop_rate"])}
+    from knoxel.sim.recorded_camera import film_demonstrations
+
+    frames = film_demonstrations(ctx.scenario, ctx.load("body_states"), ctx.config.sim, ctx.config.vision, p["seed"])
+    return {"frames": drop_frames(frames, p["drop_rate"], p["seed"])}
 
 
 STAGE = Stage(
-    name="camera", inputs=("true_poses",), params=params, run=run, reads_truth=True,
-    description="the simulated camera: true positions plus Gaussian noise per axis",
+    name="camera", inputs=("true_poses", "body_states"), params=params, run=run, reads_truth=True,
+    reads_scenario=True, description="the desk cameras: positions measured in rendered depth images (or eq. 2 noise)",
 )

@@ -15,6 +15,7 @@ def params(spec: RunSpec) -> dict:
     return {
         "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
         "sim": spec.config.section_dict("sim"), "execution": spec.config.section_dict("execution"),
+        "camera": spec.config.section_dict("vision"),
         "planning": spec.config.section_dict("planning"),  # replanning uses the planner
         **problem_stage.params(spec.known()),
     }
@@ -37,7 +38,7 @@ def run(ctx: StageContext) -> dict:
     try:
         before = scene_png(world)
         # the executor gets the robot's body only; the exact final scene is taken here, for evaluation
-        result = execute_plan(Body(world, world.robot), ctx.load("plan"), replan, ctx.config.execution,
+        result = execute_plan(Body(world, world.robot, ctx.config.vision), ctx.load("plan"), replan, ctx.config.execution,
                               sigma=p["vision"]["sigma"], seed=derive_seed(p["seed"], "execute"), fps=p["vision"]["fps"])
         final_truth = true_scene(world)
         after = scene_png(world)

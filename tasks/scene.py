@@ -10,19 +10,20 @@ def params(spec: RunSpec) -> dict:
     return {
         "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
         "sim": spec.config.section_dict("sim"), "n_frames": spec.config.execution.n_frames,
+        "camera": spec.config.section_dict("vision"),
     }
 
 
 def run(ctx: StageContext) -> dict:
     # The simulator builds the world from the scenario; the stage passes on only what the
     # robot's camera and its object knowledge give.
-    from knoxel.sim import build_reproduction, derive_seed, perceive_scene
+    from knoxel.sim import Body, build_reproduction, derive_seed
 
     p = ctx.params
     world = build_reproduction(ctx.scenario, ctx.config.sim)
     try:
-        scene = perceive_scene(world, p["vision"]["sigma"], derive_seed(p["seed"], "scene"),
-                               n_frames=p["n_frames"], fps=p["vision"]["fps"])
+        body = Body(world, world.robot, ctx.config.vision)
+        scene = body.look(p["vision"]["sigma"], derive_seed(p["seed"], "scene"), p["n_frames"], p["vision"]["fps"])
     finally:
         world.close()
     return {"scene": scene}

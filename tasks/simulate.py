@@ -18,7 +18,8 @@ def run(ctx: StageContext) -> dict:
 
     record = simulate_demonstrations(ctx.scenario, ctx.config.sim)
     ctx.notes["attempts"] = {str(k): v for k, v in record.attempts.items()}  # per demonstration, the recorded one last
-    return {"true_poses": record.true_poses, "objects": record.objects, "demo_steps": record.demo_steps}
+    return {"true_poses": record.true_poses, "objects": record.objects, "demo_steps": record.demo_steps,
+            "body_states": record.body_states}
 
 
 STAGE = Stage(

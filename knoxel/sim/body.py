@@ -19,8 +19,10 @@ import pandas as pd
 
 from knoxel.scenario import Desk
 from knoxel.sim.grasp import Obstacle
-from knoxel.sim.reproduction import perceive_scene
+from knoxel.sim.desk_cameras import DeskCameras
+from knoxel.sim.reproduction import Memory, perceive_scene
 from knoxel.sim.robot import Robot
+from knoxel.sim.vision_params import VisionParams
 from knoxel.sim.world import World
 
 
@@ -43,7 +45,11 @@ def _act(result) -> Act:
 class Body:
     """The learning robot's sensors, state and skills in one ``World`` (held privately)."""
 
-    def __init__(self, world: World, robot: Robot):
+    def __init__(self, world: World, robot: Robot, vision: VisionParams | None = None):
+        """``vision``: the camera (default: the measured one); ``model="eq2"``: true centres plus noise."""
+        vision = vision or VisionParams()
+        self.__cameras = DeskCameras(world, vision) if vision.model == "rendered" else None
+        self.__memory = Memory()
         self.__world = world
         self.__robot = robot
         self.desks: dict[str, Desk] = dict(world.desks)
@@ -74,7 +80,11 @@ class Body:
 
         ``colours=False``: positions only are perceived afresh; the colours are those of the last
         look that rendered them (rendering the desk views is most of a look's cost, and a look
-        that only checks where things are needs no colour)."""
+        that only checks where things are needs no colour). With the measured camera an object
+        not perceived in this look is where it was last seen (``seen`` false, ``last_seen``)."""
+        if self.__cameras is not None:
+            return perceive_scene(self.__world, sigma, seed, n_frames, fps, colours=None if colours else {},
+                                  cameras=self.__cameras, memory=self.__memory)
         if colours or self.__colours is None:
             self.__colours = self.__world.perceived_colours()
         return perceive_scene(self.__world, sigma, seed, n_frames, fps, colours=self.__colours)

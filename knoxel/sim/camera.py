@@ -1,4 +1,5 @@
-"""The simulated camera: true object centres plus Gaussian noise per axis and frame (eq. 2)."""
+"""The paper's camera model (eq. 2): true object centres plus Gaussian noise per axis and frame
+(``vision.model`` "eq2"; the measured camera is ``knoxel.sim.vision``)."""
 
 from __future__ import annotations
 
@@ -23,9 +24,14 @@ def observe(true_poses: pd.DataFrame, sigma: float, seed: int, drop_rate: float 
     out = true_poses[FRAME_COLUMNS].copy().reset_index(drop=True)
     noise = rng.normal(0.0, sigma, size=(len(out), 3)) if sigma > 0 else np.zeros((len(out), 3))
     out[["x", "y", "z"]] = out[["x", "y", "z"]].to_numpy(dtype=float) + noise
-    if drop_rate > 0:
-        frames = out[["demo", "frame"]].drop_duplicates()
-        lost = frames[np.random.default_rng([seed, 1]).random(len(frames)) < drop_rate]
-        keep = ~out.set_index(["demo", "frame"]).index.isin(lost.set_index(["demo", "frame"]).index)
-        out = out[keep].reset_index(drop=True)
-    return out
+    return drop_frames(out, drop_rate, seed)
+
+
+def drop_frames(frames: pd.DataFrame, drop_rate: float, seed: int) -> pd.DataFrame:
+    """``frames`` without the frames the camera lost, drawn at random per demonstration frame."""
+    if drop_rate <= 0:
+        return frames
+    ids = frames[["demo", "frame"]].drop_duplicates()
+    lost = ids[np.random.default_rng([seed, 1]).random(len(ids)) < drop_rate]
+    keep = ~frames.set_index(["demo", "frame"]).index.isin(lost.set_index(["demo", "frame"]).index)
+    return frames[keep].reset_index(drop=True)

@@ -29,11 +29,12 @@ STEP_COLUMNS = ["demo", "step", "action", "source_id", "target_id", "t_grasp", "
 
 @dataclass
 class SimRecord:
-    """What the simulator recorded of the demonstrations (schemas.TruePoses, Objects, DemoSteps)."""
+    """What the simulator recorded of the demonstrations (schemas.TruePoses, Objects, DemoSteps, BodyStates)."""
 
     true_poses: pd.DataFrame
     objects: pd.DataFrame
     demo_steps: pd.DataFrame
+    body_states: pd.DataFrame
 
     @property
     def attempts(self) -> dict[int, int]:
@@ -138,7 +139,7 @@ def _attempt(scenario: Scenario, demo_index: int, params: SimParams, attempt: in
         obj_rows = [dict(demo=demo_index, desk=world.object_desk(r["object_id"]), **r)
                     for r in properties_rows(world, colours)]
         t_origin = world.time
-        world.start_recording(scenario.vision.fps)
+        world.start_recording(scenario.vision.fps, bodies=True)
         world.wait(params.start_rest)
         step_rows = []
         for k, step in enumerate(demo.steps):
@@ -168,8 +169,9 @@ def _attempt(scenario: Scenario, demo_index: int, params: SimParams, attempt: in
             if broken:
                 failure = (broken[0], f"the effect of step {', '.join(map(str, broken))} no longer holds at the end")
         poses = world.stop_recording(demo_index)
+        states = world.recorded_states
     record = SimRecord(poses[TRUE_POSE_COLUMNS], pd.DataFrame(obj_rows)[OBJECT_COLUMNS].astype({"capacity": "Int64"}),
-                       pd.DataFrame(step_rows, columns=STEP_COLUMNS))
+                       pd.DataFrame(step_rows, columns=STEP_COLUMNS), states)
     return record, failure
 
 
@@ -197,4 +199,5 @@ def simulate_demonstrations(scenario: Scenario, params: SimParams | None = None)
         pd.concat([r.true_poses for r in records], ignore_index=True),
         pd.concat([r.objects for r in records], ignore_index=True),
         pd.concat([r.demo_steps for r in records], ignore_index=True),
+        pd.concat([r.body_states for r in records], ignore_index=True),
     )

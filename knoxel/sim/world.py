@@ -23,6 +23,8 @@ from knoxel.sim.rest import Mode, RestGuard
 # collision groups: desks/floor, objects, robot
 GROUP_STATIC, GROUP_OBJECT, GROUP_ROBOT = 1, 2, 4
 
+STATE_COLUMNS = ["demo", "frame", "time", "body", "x", "y", "z", "qx", "qy", "qz", "qw", "joints"]
+
 DESK_RGBA = (0.62, 0.48, 0.33, 1.0)
 FLOOR_RGBA = (0.55, 0.55, 0.55, 1.0)
 
@@ -72,6 +74,8 @@ class _Recording:
     next_t: float
     frame: int = 0
     rows: list = field(default_factory=list)
+    bodies: bool = False  # also every movable body's full state (for the camera stage's re-render)
+    states: list = field(default_factory=list)
 
 
 def pallet_layout(extent: tuple[float, float, float], capacity: int, wall: float) -> list[tuple[float, float]]:
@@ -349,9 +353,12 @@ class World:
     def poses(self) -> dict[str, Pose]:
         return {i: self.pose(i) for i in self.objects}
 
-    def start_recording(self, fps: float) -> None:
-        """Sample every object's true pose at ``fps`` Hz of sim time from now (frame 0 = now)."""
-        rec = _Recording(fps=fps, t0=self.time, next_t=self.time)
+    def start_recording(self, fps: float, bodies: bool = False) -> None:
+        """Sample every object's true pose at ``fps`` Hz of sim time from now (frame 0 = now).
+
+        ``bodies``: also record every movable body's base pose and joint positions (the robot's
+        too), returned by ``stop_recording`` in ``self.recorded_states`` (schemas.BodyStates)."""
+        rec = _Recording(fps=fps, t0=self.time, next_t=self.time, bodies=bodies)
         self._recording = rec
         self._sample(rec)
 
@@ -359,6 +366,8 @@ class World:
         """End the recording; return it as a schemas.TruePoses table."""
         rec, self._recording = self._recording, None
         cols = ["demo", "frame", "time", "object_id", "x", "y", "z", "yaw"]
+        self.recorded_states = pd.DataFrame(rec.states if rec is not None else [], columns=STATE_COLUMNS[1:])
+        self.recorded_states.insert(0, "demo", demo)
         if rec is None:
             return pd.DataFrame(columns=cols)
         df = pd.DataFrame(rec.rows, columns=cols[1:])
@@ -370,8 +379,42 @@ class World:
         for oid in self.objects:
             ps = self.pose(oid)
             rec.rows.append((rec.frame, t, oid, ps.x, ps.y, ps.z, ps.yaw))
+        if rec.bodies:
+            rec.states.extend((rec.frame, t, *state) for state in self.body_states())
         rec.frame += 1
         rec.next_t = rec.t0 + rec.frame / rec.fps
+
+    def movable_bodies(self) -> dict[str, int]:
+        """Every body that can move, by name: the objects by id, every other non-static body (the
+        robot's base, arm, ...) as ``robot<k>`` in creation order, the same in a world built alike."""
+        named = {oid: o.body for oid, o in self.objects.items()}
+        static = {self.floor, *self.desk_bodies.values(), *named.values()}
+        others = sorted(p.getBodyUniqueId(i, physicsClientId=self.client)
+                        for i in range(p.getNumBodies(physicsClientId=self.client)))
+        named.update({f"robot{k}": b for k, b in enumerate(b for b in others if b not in static)})
+        return named
+
+    def body_states(self) -> list[tuple]:
+        """(name, x, y, z, qx, qy, qz, qw, joint positions) of every movable body, as pybullet has it now."""
+        cid = self.client
+        if self.robot is not None:
+            self.robot.sync()
+        out = []
+        for name, body in self.movable_bodies().items():
+            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+            n = p.getNumJoints(body, physicsClientId=cid)
+            joints = [float(s[0]) for s in p.getJointStates(body, range(n), physicsClientId=cid)] if n else []
+            out.append((name, *pos, *orn, joints))
+        return out
+
+    def set_body_states(self, states: pd.DataFrame) -> None:
+        """Put every named body in a recorded state (``body_states`` rows) without stepping the physics."""
+        cid, bodies = self.client, self.movable_bodies()
+        for r in states.itertuples(index=False):
+            body = bodies[r.body]
+            p.resetBasePositionAndOrientation(body, [r.x, r.y, r.z], [r.qx, r.qy, r.qz, r.qw], physicsClientId=cid)
+            for j, q in enumerate(r.joints):
+                p.resetJointState(body, j, float(q), physicsClientId=cid)
 
     # ------------------------------------------------------------------ geometry
     def desk_rect(self, desk_id: str, grow: float = 0.0) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -492,17 +535,24 @@ class World:
         return bool(ok and (not still or self.is_still(a)))
 
     # ------------------------------------------------------------------ camera
-    def render_desk(self, desk_id: str) -> tuple[np.ndarray, np.ndarray]:
-        """RGB image (h, w, 3) uint8 and segmentation mask (h, w) of the desk camera."""
+    def desk_view(self, desk_id: str, width: int | None = None, height: int | None = None):
+        """The desk camera of ``desk_id`` (``knoxel.sim.vision.View``): in front of the desk, looking down on it."""
+        from knoxel.sim.vision import View, matrix
+
         pr, d = self.params, self.desks[desk_id]
-        if self.robot is not None:
-            self.robot.sync()  # the camera sees the robot where it is
+        width, height = width or pr.render_width, height or pr.render_height
         eye = [d.xy[0], d.xy[1] - pr.camera_back, self.desk_top + pr.camera_up]
         target = [d.xy[0], d.xy[1] + 0.05, self.desk_top]
         view = p.computeViewMatrix(eye, target, [0, 0, 1], physicsClientId=self.client)
-        proj = p.computeProjectionMatrixFOV(pr.render_fov, pr.render_width / pr.render_height, 0.05, 6.0,
-                                            physicsClientId=self.client)
-        w, h, rgb, _, seg = p.getCameraImage(pr.render_width, pr.render_height, view, proj,
+        proj = p.computeProjectionMatrixFOV(pr.render_fov, width / height, 0.05, 6.0, physicsClientId=self.client)
+        return View(desk=desk_id, view=matrix(view), proj=matrix(proj), width=width, height=height)
+
+    def render_desk(self, desk_id: str) -> tuple[np.ndarray, np.ndarray]:
+        """RGB image (h, w, 3) uint8 and segmentation mask (h, w) of the desk camera."""
+        if self.robot is not None:
+            self.robot.sync()  # the camera sees the robot where it is
+        v = self.desk_view(desk_id)
+        w, h, rgb, _, seg = p.getCameraImage(v.width, v.height, v.view.T.ravel().tolist(), v.proj.T.ravel().tolist(),
                                              renderer=p.ER_TINY_RENDERER, lightDirection=[0.4, -0.6, 1.0],
                                              physicsClientId=self.client)
         rgb = np.asarray(rgb, dtype=np.uint8).reshape(h, w, 4)[:, :, :3]
@@ -531,11 +581,13 @@ class World:
 
 
 def properties_rows(world: World, colours: dict[str, tuple[float, float, float]]) -> list[dict]:
-    """Known properties of every object of the world plus its colour (schema columns of Objects/Scene)."""
+    """Known properties of every object of the world plus its perceived colour (schema columns of
+    Objects/Scene). An object absent from ``colours`` (no camera saw it) has NaN colour: nothing
+    falls back to the scenario's declared colour."""
     rows = []
     for oid, o in world.objects.items():
         ex, ey, ez = o.extent
-        rgb = colours.get(oid, tuple(o.spec.rgb))
+        rgb = colours.get(oid, (math.nan, math.nan, math.nan))
         rows.append(dict(object_id=oid, shape=o.spec.shape, instance_of=o.spec.instance_of,
                          size_x=ex, size_y=ey, size_z=ez,
                          capacity=o.spec.capacity if o.spec.shape == "pallet" else None,

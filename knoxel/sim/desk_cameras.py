@@ -1,0 +1,111 @@
+"""The desk cameras of a live ``World``: render RGB-D images (with an exact render cache) and measure.
+
+The simulator's side of the camera: it renders what the cameras see (pybullet's TinyRenderer,
+no display) and hands the images, masks and matrices to ``knoxel.sim.vision.measure``, which
+computes the frame from them and the known-objects table alone.
+
+The cache: a desk camera is rendered again only when a body that may be in its view moved
+(a body whose bounding box projects into the image, compared by its base pose and joint
+positions to ``STATE_RESOLUTION``), or a body entered or left it. The renderer is
+deterministic, so a cached image is the image a render would give up to that resolution;
+depth noise is drawn afresh for each frame.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pandas as pd
+
+from knoxel.sim._quiet import pybullet as p
+from knoxel.sim.vision import Images, View, colours, matrix, measure
+from knoxel.sim.vision_params import VisionParams
+from knoxel.sim.world import World
+
+
+STATE_RESOLUTION = 1e-4  # m, and rad or quaternion units: the render cache's comparison step
+
+
+def known_table(world: World) -> pd.DataFrame:
+    """The known-objects table: id, marker (its value in the segmentation mask), shape, class, extent."""
+    rows = [dict(object_id=oid, marker=o.body, shape=o.spec.shape, instance_of=o.spec.instance_of,
+                 size_x=o.extent[0], size_y=o.extent[1], size_z=o.extent[2]) for oid, o in world.objects.items()]
+    return pd.DataFrame(rows, columns=["object_id", "marker", "shape", "instance_of", "size_x", "size_y", "size_z"])
+
+
+class DeskCameras:
+    """Every desk camera of ``world`` at ``params``' image size; ``shots()`` renders (or reuses) them."""
+
+    def __init__(self, world: World, params: VisionParams | None = None):
+        self.world = world
+        self.params = params or VisionParams()
+        self.views = {d: world.desk_view(d, self.params.width, self.params.height) for d in world.desks}
+        self.known = known_table(world)
+        self._cache: dict[str, tuple[tuple, Images]] = {}
+        self.renders = 0
+        self.render_seconds = 0.0
+        self.frames = 0
+        bodies = range(p.getNumBodies(physicsClientId=world.client))
+        static = {world.floor, *world.desk_bodies.values()}
+        self._bodies = [p.getBodyUniqueId(i, physicsClientId=world.client) for i in bodies]
+        self._bodies = [b for b in self._bodies if b not in static]
+
+    def _state(self, body: int) -> tuple:
+        cid = self.world.client
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+        n = p.getNumJoints(body, physicsClientId=cid)
+        joints = tuple(s[0] for s in p.getJointStates(body, range(n), physicsClientId=cid)) if n else ()
+        # a held pose still drifts by ~1e-6 under the joint motors and the solver; a change below
+        # STATE_RESOLUTION (0.1 mm at ~1 m from the camera: a fortieth of a pixel) re-renders nothing
+        return (body, *np.round(np.array([*pos, *orn, *joints]) / STATE_RESOLUTION).astype(np.int64).tolist())
+
+    def _in_view(self, body: int, view: View) -> bool:
+        cid = self.world.client
+        n = p.getNumJoints(body, physicsClientId=cid)
+        boxes = [p.getAABB(body, link, physicsClientId=cid) for link in range(-1, n)]
+        lo = np.min([b[0] for b in boxes], axis=0)
+        hi = np.max([b[1] for b in boxes], axis=0)
+        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        clip = corners @ (view.proj @ view.view).T
+        if (clip[:, 3] <= 1e-6).any():
+            return True  # a corner behind the camera: be safe
+        ndc = clip[:, :2] / clip[:, 3:4]
+        return bool((ndc.max(axis=0) >= -1).all() and (ndc.min(axis=0) <= 1).all())
+
+    def _render(self, view: View) -> Images:
+        t0 = time.perf_counter()
+        w, h, rgb, depth, seg = p.getCameraImage(
+            view.width, view.height, view.view.T.ravel().tolist(), view.proj.T.ravel().tolist(),
+            renderer=p.ER_TINY_RENDERER, lightDirection=[0.4, -0.6, 1.0], physicsClientId=self.world.client)
+        self.render_seconds += time.perf_counter() - t0
+        self.renders += 1
+        return Images(rgb=np.asarray(rgb, dtype=np.uint8).reshape(h, w, 4)[:, :, :3],
+                      depth=np.asarray(depth, dtype=float).reshape(h, w), seg=np.asarray(seg).reshape(h, w))
+
+    def shots(self) -> list[tuple[View, Images]]:
+        """Each desk camera's (view, images) now."""
+        if self.world.robot is not None:
+            self.world.robot.sync()  # the camera sees the robot where it is
+        states = {b: self._state(b) for b in self._bodies} if self.params.cache else {}
+        out = []
+        for desk, view in self.views.items():
+            key = tuple(states[b] for b in self._bodies if self._in_view(b, view)) if self.params.cache else None
+            cached = self._cache.get(desk)
+            if cached is not None and key is not None and cached[0] == key:
+                images = cached[1]
+            else:
+                images = self._render(view)
+                if key is not None:
+                    self._cache[desk] = (key, images)
+            out.append((view, images))
+        self.frames += 1
+        return out
+
+    def frame(self, rng: np.random.Generator) -> pd.DataFrame:
+        """The objects perceived now (``knoxel.sim.vision.DETECTION_COLUMNS``)."""
+        return measure(self.shots(), self.known, self.params, rng)
+
+    def colours(self) -> dict[str, tuple[float, float, float]]:
+        """Colours of the objects visible now, from their own pixels (unseen ones are absent)."""
+        return colours(self.shots(), self.known, self.params.min_colour_pixels)
