@@ -4,11 +4,13 @@ The simulator's side of the camera: it renders what the cameras see (pybullet's 
 no display) and hands the images, masks and matrices to ``knoxel.sim.vision.measure``, which
 computes the frame from them and the known-objects table alone.
 
-The cache: a desk camera is rendered again only when a body that may be in its view moved
-(a body whose bounding box projects into the image, compared by its base pose and joint
-positions to ``STATE_RESOLUTION``), or a body entered or left it. The renderer is
-deterministic, so a cached image is the image a render would give up to that resolution;
-depth noise is drawn afresh for each frame.
+The cache: a desk camera is rendered again only when what its objects' pixels depend on
+changed: an object in its view moved (compared by base pose to ``STATE_RESOLUTION``), or
+another body (the robot) moved while one of its links' bounding boxes overlaps an object's in
+the image, or such a body came into or left that overlap. The renderer is deterministic and
+casts no shadows, so the objects' pixels of a cached image (all the measurement and the
+colours read) are those a render would give to that resolution; the robot's own pixels in
+it may be stale. Depth noise is drawn afresh for each frame.
 """
 
 from __future__ import annotations
@@ -60,18 +62,37 @@ class DeskCameras:
         # STATE_RESOLUTION (0.1 mm at ~1 m from the camera: a fortieth of a pixel) re-renders nothing
         return (body, *np.round(np.array([*pos, *orn, *joints]) / STATE_RESOLUTION).astype(np.int64).tolist())
 
-    def _in_view(self, body: int, view: View) -> bool:
+    def _rects(self, body: int, view: View) -> list[np.ndarray]:
+        """Image rectangles (NDC x0, y0, x1, y1) of the body's links' bounding boxes that reach into the image."""
         cid = self.world.client
         n = p.getNumJoints(body, physicsClientId=cid)
-        boxes = [p.getAABB(body, link, physicsClientId=cid) for link in range(-1, n)]
-        lo = np.min([b[0] for b in boxes], axis=0)
-        hi = np.max([b[1] for b in boxes], axis=0)
-        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        clip = corners @ (view.proj @ view.view).T
-        if (clip[:, 3] <= 1e-6).any():
-            return True  # a corner behind the camera: be safe
-        ndc = clip[:, :2] / clip[:, 3:4]
-        return bool((ndc.max(axis=0) >= -1).all() and (ndc.min(axis=0) <= 1).all())
+        out = []
+        for link in range(-1, n):
+            lo, hi = (np.array(v) for v in p.getAABB(body, link, physicsClientId=cid))
+            corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            clip = corners @ (view.proj @ view.view).T
+            if (clip[:, 3] <= 1e-6).any():
+                out.append(np.array([-np.inf, -np.inf, np.inf, np.inf]))  # behind the camera: be safe
+                continue
+            ndc = clip[:, :2] / clip[:, 3:4]
+            r = np.concatenate([ndc.min(axis=0), ndc.max(axis=0)])
+            if (r[2:] >= -1).all() and (r[:2] <= 1).all():
+                out.append(r)
+        return out
+
+    def _key(self, view: View, states: dict[int, tuple]) -> tuple:
+        """What the measured pixels of this view depend on: the objects in it, and any other body
+        (the robot) only while one of its links overlaps an object in the image: elsewhere it
+        covers no object's pixel (the renderer casts no shadows)."""
+        objects = set(self.known["marker"])
+        rects = {b: self._rects(b, view) for b in self._bodies}
+        seen = [r for b in self._bodies if b in objects for r in rects[b]]
+
+        def overlaps(r) -> bool:
+            return any(r[0] <= o[2] and o[0] <= r[2] and r[1] <= o[3] and o[1] <= r[3] for o in seen)
+
+        return tuple(states[b] for b in self._bodies
+                     if rects[b] and (b in objects or any(overlaps(r) for r in rects[b])))
 
     def _render(self, view: View) -> Images:
         t0 = time.perf_counter()
@@ -90,7 +111,7 @@ class DeskCameras:
         states = {b: self._state(b) for b in self._bodies} if self.params.cache else {}
         out = []
         for desk, view in self.views.items():
-            key = tuple(states[b] for b in self._bodies if self._in_view(b, view)) if self.params.cache else None
+            key = self._key(view, states) if self.params.cache else None
             cached = self._cache.get(desk)
             if cached is not None and key is not None and cached[0] == key:
                 images = cached[1]

@@ -71,10 +71,11 @@ def top_area(shape: str, size_x: float, size_y: float) -> float:
     return size_x * size_y
 
 
-def world_points(depth: np.ndarray, view: View, params: VisionParams, rng: np.random.Generator) -> np.ndarray:
-    """(h, w, 3) world points of the depth buffer, with depth noise and quantisation applied."""
+def world_points(depth: np.ndarray, rows: np.ndarray, cols: np.ndarray, view: View, params: VisionParams,
+                 rng: np.random.Generator) -> np.ndarray:
+    """(n, 3) world points of the depth buffer's pixels (rows, cols), depth noise and quantisation applied."""
     p = view.proj
-    eye_depth = p[2, 3] / ((2.0 * depth - 1.0) + p[2, 2])
+    eye_depth = p[2, 3] / ((2.0 * depth[rows, cols] - 1.0) + p[2, 2])
     if params.depth_noise > 0:
         eye_depth = eye_depth + rng.normal(0.0, params.depth_noise, size=eye_depth.shape)
     if params.depth_quantum > 0:
@@ -83,11 +84,20 @@ def world_points(depth: np.ndarray, view: View, params: VisionParams, rng: np.ra
     # TinyRenderer samples pixel (row i, column j) at the corner x = j, y = i + 1 of its cell
     # (rows counted from the top): pixel centres (+0.5) put every point half a pixel off (2 mm
     # at 320x240, measured against the truth in tests/perception/test_measured_camera.py).
-    x_ndc = (2.0 * (np.arange(w) + 0.0) / w - 1.0)[None, :]
-    y_ndc = (1.0 - 2.0 * (np.arange(h) + 1.0) / h)[:, None]
+    x_ndc = 2.0 * cols / w - 1.0
+    y_ndc = 1.0 - 2.0 * (rows + 1.0) / h
     eye = np.stack([x_ndc * eye_depth / p[0, 0], y_ndc * eye_depth / p[1, 1], -eye_depth,
                     np.ones_like(eye_depth)], axis=-1)
-    return (eye @ np.linalg.inv(view.view).T)[..., :3]
+    return (eye @ np.linalg.inv(view.view).T)[:, :3]
+
+
+def object_pixels(seg: np.ndarray, markers: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(marker, row, col) of every pixel showing a known marker, grouped by marker (sorted)."""
+    ids = np.where(seg >= 0, seg & ((1 << 24) - 1), -1)
+    rows, cols = np.nonzero(np.isin(ids, markers))
+    which = ids[rows, cols]
+    order = np.argsort(which, kind="stable")
+    return which[order], rows[order], cols[order]
 
 
 def _hull_centroid(xy: np.ndarray) -> tuple[np.ndarray, float] | None:
@@ -125,17 +135,17 @@ def _top_face(points: np.ndarray, obj, params: VisionParams) -> dict | None:
 def measure_view(images: Images, view: View, known: pd.DataFrame, params: VisionParams,
                  rng: np.random.Generator) -> pd.DataFrame:
     """Every known object seen in one view: centre, visible fraction and pixel count (perceived or not)."""
-    points = world_points(images.depth, view, params, rng)
-    seg = np.where(images.seg >= 0, images.seg & ((1 << 24) - 1), -1)
-    rows = []
-    for obj in known.itertuples(index=False):
-        mask = seg == obj.marker
-        if mask.sum() < 3:
+    which, rows, cols = object_pixels(images.seg, known["marker"].to_numpy())
+    points = world_points(images.depth, rows, cols, view, params, rng)
+    bounds = np.searchsorted(which, known["marker"].to_numpy()), np.searchsorted(which, known["marker"].to_numpy(), "right")
+    found_rows = []
+    for obj, lo, hi in zip(known.itertuples(index=False), *bounds):
+        if hi - lo < 3:
             continue
-        found = _top_face(points[mask], obj, params)
+        found = _top_face(points[lo:hi], obj, params)
         if found is not None:
-            rows.append(dict(object_id=obj.object_id, **found))
-    return pd.DataFrame(rows, columns=DETECTION_COLUMNS)
+            found_rows.append(dict(object_id=obj.object_id, **found))
+    return pd.DataFrame(found_rows, columns=DETECTION_COLUMNS)
 
 
 def measure(shots: Sequence[tuple[View, Images]], known: pd.DataFrame, params: VisionParams,
