@@ -174,10 +174,11 @@ TABLE = {
     "knoxel/sim/camera.py": {"camera", "scene", "execute"},
     "knoxel/relations.py": {"knoxels", "projections", "clusters", "concepts", "problem", "plan", "execute",
                             "outcome"},
-    "knoxel/sim/robot.py": {"simulate", "scene", "execute"},
+    # the camera stage rebuilds the demonstration's robot to render it
+    "knoxel/sim/robot.py": {"simulate", "camera", "scene", "execute"},
     "knoxel/outcome.py": {"outcome"},
     # the simulator's modules take pybullet from it; knoxel/sim/__init__.py no longer calls it (lazy package)
-    "knoxel/sim/_quiet.py": {"simulate", "scene", "execute"},
+    "knoxel/sim/_quiet.py": {"simulate", "camera", "scene", "execute"},
     # every stage loads the config, whose parameter modules sit in lazy packages: their __init__ runs it
     "knoxel/_lazy.py": set(ORDER),
     "knoxel/keyframe_params.py": set(ORDER),  # the config's keyframes section
