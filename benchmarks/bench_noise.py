@@ -7,7 +7,9 @@
 Learning pass rate of both paper scenarios over seeds 1..10 at
 * sigma 0, 0.0033, 0.005, 0.0075, 0.01 m (30 fps),
 * 30, 15, 10 fps (sigma 0.0033),
-* 10 % of the frames lost at random (``drop_rate=0.1``, 30 fps, sigma 0.0033).
+* 10 % of the frames lost at random (``drop_rate=0.1``, 30 fps, sigma 0.0033),
+* the measured camera (``vision.model`` "rendered", its defaults: positions from rendered depth
+  images, ``knoxel.sim.recorded_camera``); every other row is the paper's eq. (2) ("eq2").
 
 "Learning pass" is the concept part of the judging rule of SCENARIOS.md (learned and expected
 concepts match one to one), on the pipeline's own pure chain: simulate -> observe ->
@@ -49,6 +51,8 @@ from knoxel.knoxels import build_knoxels, desk_origins  # noqa: E402
 from knoxel.learn import learn  # noqa: E402
 from knoxel.scenario import load_scenario  # noqa: E402
 from knoxel.sim import SimParams, observe, simulate_demonstrations  # noqa: E402
+from knoxel.sim.recorded_camera import film_demonstrations  # noqa: E402
+from knoxel.sim.vision_params import VisionParams  # noqa: E402
 
 SCENARIOS = ("experiment1", "experiment2")
 SIGMAS = (0.0, 0.0033, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03)
@@ -68,11 +72,13 @@ def seeds_of(text: str) -> list[int]:
 
 def conditions() -> list[dict]:
     """The sweep: (fps, sigma, drop_rate), each with the sweep it belongs to."""
-    out = [dict(sweep="sigma", fps=30.0, sigma=s, drop_rate=0.0) for s in SIGMAS]
+    out = [dict(sweep="sigma", model="eq2", fps=30.0, sigma=s, drop_rate=0.0) for s in SIGMAS]
+    # the measured camera: sigma does not apply (its noise is per depth pixel, VisionParams)
+    out += [dict(sweep="model", model="rendered", fps=30.0, sigma=0.0, drop_rate=0.0)]
     if ONLY_SIGMA:
         return out
-    out += [dict(sweep="fps", fps=f, sigma=PAPER_SIGMA, drop_rate=0.0) for f in FPSS]
-    out += [dict(sweep="drop", fps=30.0, sigma=PAPER_SIGMA, drop_rate=DROP)]
+    out += [dict(sweep="fps", model="eq2", fps=f, sigma=PAPER_SIGMA, drop_rate=0.0) for f in FPSS]
+    out += [dict(sweep="drop", model="eq2", fps=30.0, sigma=PAPER_SIGMA, drop_rate=DROP)]
     return out
 
 
@@ -80,7 +86,7 @@ def unique_conditions() -> list[dict]:
     """Each camera setting once (the paper's setting belongs to all three sweeps)."""
     seen, out = set(), []
     for c in conditions():
-        key = (c["fps"], c["sigma"], c["drop_rate"])
+        key = (c["model"], c["fps"], c["sigma"], c["drop_rate"])
         if key not in seen:
             seen.add(key)
             out.append({k: v for k, v in c.items() if k != "sweep"})
@@ -94,18 +100,19 @@ def scenario_for(name: str, seed: int, fps: float = 30.0, sigma: float = PAPER_S
 
 
 def simulated(name: str, seed: int, fps: float, cache: Path):
-    """(true_poses, objects, demo_steps) of one (scenario, seed, fps), simulated once."""
+    """(true_poses, objects, demo_steps, body_states) of one (scenario, seed, fps), simulated once."""
     d = cache / f"{name}-seed{seed}-fps{fps:g}"
-    files = [d / f"{k}.parquet" for k in ("true_poses", "objects", "demo_steps")]
+    files = [d / f"{k}.parquet" for k in ("true_poses", "objects", "demo_steps", "body_states")]
     if all(f.exists() for f in files):
         return tuple(pd.read_parquet(f) for f in files)
     rec = simulate_demonstrations(scenario_for(name, seed, fps))
     d.mkdir(parents=True, exist_ok=True)
-    for f, df in zip(files, (rec.true_poses, rec.objects, rec.demo_steps)):
+    tables = (rec.true_poses, rec.objects, rec.demo_steps, rec.body_states)
+    for f, df in zip(files, tables):
         tmp = f.with_suffix(".tmp")
         df.to_parquet(tmp)
         tmp.replace(f)
-    return rec.true_poses, rec.objects, rec.demo_steps
+    return tables
 
 
 def concept_dicts(concepts: pd.DataFrame) -> list[dict]:
@@ -133,9 +140,12 @@ def diagnose(omus, keyframes, true_poses, steps) -> dict:
 
 def learn_case(name: str, seed: int, cond: dict, cache: Path, kp: KeyframeParams) -> dict:
     base = scenario_for(name, seed, cond["fps"], cond["sigma"], cond["drop_rate"])
-    true_poses, objects, steps = simulated(name, seed, cond["fps"], cache)
+    true_poses, objects, steps, states = simulated(name, seed, cond["fps"], cache)
     t0 = time.perf_counter()
-    frames = observe(true_poses, cond["sigma"], seed, cond["drop_rate"])
+    if cond["model"] == "rendered":
+        frames = film_demonstrations(base, states, SimParams(), VisionParams(), seed)
+    else:
+        frames = observe(true_poses, cond["sigma"], seed, cond["drop_rate"])
     noise = estimate_noise(frames, kp)
     omus, keyframes = extract_keyframes(frames, kp)
     row = dict(scenario=name, seed=seed, **cond, noise_est=noise)
@@ -165,7 +175,7 @@ def full_case(name: str, seed: int, sigma: float, work: Path, sets: list[str]) -
     sc_file.write_text(yaml.safe_dump(raw, sort_keys=False))
     data = work / f"data-{name}-seed{seed}"  # shared by the sigmas of one seed: the physics is cached
     t0 = time.perf_counter()
-    extra = [a for s in sets for a in ("--set", s)]
+    extra = [a for s in [*sets, "vision.model=eq2"] for a in ("--set", s)]  # a sigma is eq. (2)'s
     r = knoxel("run", str(sc_file), "--data", str(data), *extra)
     wall = time.perf_counter() - t0
     row = dict(scenario=name, seed=seed, sigma=sigma, exit=r.returncode, wall=wall)
@@ -184,8 +194,10 @@ def full_case(name: str, seed: int, sigma: float, work: Path, sets: list[str]) -
 def summary(rows: pd.DataFrame) -> list[list[str]]:
     table = []
     for c in conditions():
-        sel = rows[(rows.fps == c["fps"]) & (rows.sigma == c["sigma"]) & (rows.drop_rate == c["drop_rate"])]
-        line = [c["sweep"], f"{c['sigma']:g}", f"{c['fps']:g}", f"{c['drop_rate']:g}"]
+        sel = rows[(rows.model == c["model"]) & (rows.fps == c["fps"]) & (rows.sigma == c["sigma"])
+                   & (rows.drop_rate == c["drop_rate"])]
+        line = [c["sweep"], c["model"], f"{c['sigma']:g}" if c["model"] == "eq2" else "-", f"{c['fps']:g}"
+                if c["model"] == "eq2" else f"{VisionParams().fps:g}", f"{c['drop_rate']:g}"]
         for name in SCENARIOS:
             s = sel[sel.scenario == name]
             fails = ",".join(str(v) for v in s[~s.passed].seed) or "-"
@@ -197,7 +209,7 @@ def summary(rows: pd.DataFrame) -> list[list[str]]:
     return table
 
 
-HEADERS = ["sweep", "sigma (m)", "fps", "drop", "E1 learn pass", "E1 failing seeds", "E1 OMUs = steps",
+HEADERS = ["sweep", "camera", "sigma (m)", "fps", "drop", "E1 learn pass", "E1 failing seeds", "E1 OMUs = steps",
            "E1 max src err (mm)", "E2 learn pass", "E2 failing seeds", "E2 OMUs = steps", "E2 max src err (mm)",
            "est. sigma (mm, median)"]
 
@@ -212,6 +224,7 @@ def plot(rows: pd.DataFrame, path: Path, title: str, compare: pd.DataFrame | Non
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     for name, marker, off in zip(SCENARIOS, ("o", "s"), (1.5, -1.5)):  # offset so equal curves stay visible
         r = rows[rows.scenario == name]
+        r = r[r.model == "eq2"] if "model" in r else r
         s = r[(r.fps == 30) & (r.drop_rate == 0)].groupby("sigma").passed.mean()
         a.plot(s.index * 1000, s.values * 100 + off, marker=marker, label=f"{name}, noise-adaptive (default)")
         f = r[(r.sigma == PAPER_SIGMA) & (r.drop_rate == 0)].groupby("fps").passed.mean()
@@ -251,7 +264,8 @@ def main(argv=None) -> None:
                     help="CSV(s) of an earlier sweep (--out), drawn dashed in the sigma panel")
     ap.add_argument("--replot", type=Path, default=None, help="only redraw --plot from this CSV (--out of a sweep)")
     ap.add_argument("--out", type=Path, default=None, help="write every case as CSV here")
-    ap.add_argument("--sigmas", default=None, help="comma-separated sigmas (m): only the sigma sweep, at 30 fps")
+    ap.add_argument("--sigmas", default=None, help="comma-separated sigmas (m): only the sigma sweep, at 30 fps, "
+                    "and the measured camera")
     ap.add_argument("--set", dest="sets", action="append", default=[],
                     help="keyframes.FIELD=VALUE, applied to the learning sweep and to the full runs")
     args = ap.parse_args(argv)
@@ -281,7 +295,7 @@ def main(argv=None) -> None:
                 for cond in unique_conditions():
                     r = learn_case(name, seed, cond, args.cache, kp)
                     rows.append(r)
-                    print(f"{name} seed {seed:>2} fps {cond['fps']:>4g} sigma {cond['sigma']:<6g} drop {cond['drop_rate']:<3g} "
+                    print(f"{name} seed {seed:>2} {cond['model']:8s} fps {cond['fps']:>4g} sigma {cond['sigma']:<6g} drop {cond['drop_rate']:<3g} "
                           f"{'pass' if r['passed'] else 'FAIL'}  omus {r['omus']}/{r['steps']}  "
                           f"src err {r['kf_err'] * 1000:5.1f} mm  est sigma {r['noise_est'] * 1000:.2f} mm"
                           + ("" if r["passed"] else f"  learned {r['learned']}"), flush=True)
