@@ -42,6 +42,7 @@ from knoxel.sim.recorded_camera import rebuild, render_step  # noqa: E402
 from knoxel.sim.vision import measure_view  # noqa: E402
 from knoxel.sim.vision_params import VisionParams  # noqa: E402
 
+ALL = ",".join(sorted(f.stem for f in (ROOT / "scenarios").glob("*.yaml")))
 BINS = [(0.0, 0.25), (0.25, 0.5), (0.5, 0.8), (0.8, 1.01)]
 
 
@@ -152,8 +153,9 @@ def print_tables(results) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenarios", default=",".join(sorted(f.stem for f in (ROOT / "scenarios").glob("*.yaml"))))
-    ap.add_argument("--sizes", default="320x240", help="image sizes WxH, comma separated")
+    ap.add_argument("--scenarios", default=ALL)
+    ap.add_argument("--sizes", default=f"{VisionParams().width}x{VisionParams().height}",
+                    help="image sizes WxH, comma separated")
     ap.add_argument("--fps", type=float, default=VisionParams().fps)
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)

@@ -21,6 +21,9 @@
 * Manipulation over many seeds (``bench_manipulation.py``): towers, pallets, the paper's
   scenarios, steps achieved by the simulator's truth and ``demo_steps``' agreement with it,
   printed as a second table (``--manipulation-seeds``, default 50; ``--manipulation-jobs``).
+* The measured camera (``bench_camera.py``): position error against the truth on the shipped
+  scenarios' demonstrations, by object and visible fraction, and the render cost per frame
+  beside a bare ``getCameraImage`` (``--camera-scenarios``; empty: leave it out).
 * The concept families: ``--family-count`` (default 100) generated scenarios end to end, the
   pass rate per family and the cause of each failure (``bench_families.py``; ``0`` leaves it out).
 
@@ -43,7 +46,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks import (  # noqa: E402
-    bench_families, bench_manipulation, bench_planners, bench_projection_search, bench_simulation, bench_warm,
+    bench_camera, bench_families, bench_manipulation, bench_planners, bench_projection_search, bench_simulation, bench_warm,
 )
 from benchmarks._table import print_table  # noqa: E402
 
@@ -204,6 +207,8 @@ def main(argv=None) -> None:
     ap.add_argument("--skip-runs", action="store_true", help="leave out the `knoxel run` timings")
     ap.add_argument("--manipulation-seeds", type=int, default=50, help="seeds per manipulation case (0: leave out)")
     ap.add_argument("--manipulation-jobs", type=int, default=1, help="worker processes for the manipulation cases")
+    ap.add_argument("--camera-scenarios", default=bench_camera.ALL,
+                    help="scenarios for the camera benchmark, comma separated ('': leave it out)")
     ap.add_argument("--family-count", type=int, default=100,
                     help="generated scenarios for the family benchmark (0: leave it out)")
     args = ap.parse_args(argv)
@@ -237,6 +242,11 @@ def main(argv=None) -> None:
         results = bench_manipulation.run(args.manipulation_seeds, jobs=args.manipulation_jobs)
         print(f"\nmanipulation, {args.manipulation_seeds} seeds per case:\n")
         print_table(bench_manipulation.HEADERS, bench_manipulation.rows(results))
+    if args.camera_scenarios:
+        print("  measured camera ...", file=sys.stderr, flush=True)
+        print("\nmeasured camera against the truth (bench_camera.py):")
+        bench_camera.print_tables(bench_camera.run(args.camera_scenarios.split(","), [(320, 240)],
+                                                   bench_camera.VisionParams().fps))
     if args.family_count > 0:
         print("  concept families ...", file=sys.stderr, flush=True)
         root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))
