@@ -1,5 +1,7 @@
 """What the robot knows or perceives of each object: per demonstration, and in a scene."""
 
+from typing import Optional
+
 from pandera.typing import Series
 
 from knoxel.schemas._base import Table, col
@@ -41,5 +43,6 @@ class Scene(_ObjectKnowledge):
     x: Series[float] = col("perceived centre (of a prism: of its triangle), world frame (m); where last seen when not seen")
     y: Series[float] = col("perceived centre, world frame (m)")
     z: Series[float] = col("perceived centre, world frame (m)")
-    seen: Series[bool] = col("the object was perceived in this look")
-    last_seen: Series[float] = col("simulated time of the look that last perceived it (s)", ge=0)
+    # optional: a scene without them (eq. 2, a hand-built one) has every object seen now
+    seen: Optional[Series[bool]] = col("the object was perceived in this look")
+    last_seen: Optional[Series[float]] = col("simulated time of the look that last perceived it (s)", ge=0)
