@@ -151,7 +151,7 @@ def adapted(frames: pd.DataFrame, params: KeyframeParams | None = None) -> Keyfr
     update = dict(noise_adaptive=False, block_average=True,
                   lowess_window_s=params.lowess_window_s * r ** (2 / 3),
                   n_average=int(np.ceil(params.n_average * (sigma / s0) ** 2)),
-                  average_s=params.average_s * (sigma / s0) ** 2)
+                  average_s=None if params.average_s is None else params.average_s * (sigma / s0) ** 2)
     if params.lowess_frac is not None:
         update["lowess_frac"] = min(1.0, params.lowess_frac * r ** (2 / 3))
     return params.model_copy(update=update)
@@ -337,7 +337,8 @@ def keyframe_positions(frames: pd.DataFrame, omus: pd.DataFrame, params: Keyfram
             k = int(np.argmin(np.abs(frame_times["time"].to_numpy() - omu.key_time)))
             key_frame, key_time = int(frame_times["frame"].iloc[k]), float(frame_times["time"].iloc[k])
             window = frame_times.iloc[k:k + params.n_average]
-            window = window[window["time"] < key_time + params.average_s]
+            if params.average_s is not None:
+                window = window[window["time"] < key_time + params.average_s]
             if j + 1 < len(starts):
                 window = window[window["time"] < starts[j + 1]]
             if window.empty:
