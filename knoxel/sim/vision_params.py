@@ -36,7 +36,9 @@ class VisionParams(BaseModel):
                                "part of its top face covers at least this fraction of the face's known area")
     top_band: float = Field(0.004, gt=0, description="an object's pixels within this height (plus three depth_noise) "
                             "below its highest measured point belong to its top face (m)")
-    min_colour_pixels: int = Field(20, ge=1, description="fewer visible pixels of an object than this in every "
-                                   "view: its colour is the mean instead of the median of them")
-    cache: bool = Field(True, description="re-render a desk camera only when a body it can see moved (exact: the "
-                        "renderer is deterministic); depth noise is drawn afresh for every frame")
+    min_colour_pixels: int = Field(20, ge=1, description="the learning robot's looks: fewer visible pixels of an "
+                                   "object than this in every view and its colour is the mean instead of the median of "
+                                   "them (the demonstrations' objects table: sim.min_pixels)")
+    cache: bool = Field(True, description="re-render a desk camera only when an object in its view moved, or the "
+                        "robot moved while overlapping an object in the image (the objects' pixels are then those a "
+                        "render would give, to 0.1 mm; knoxel.sim.desk_cameras); depth noise is drawn afresh every frame")
