@@ -35,7 +35,7 @@ def run(ctx: StageContext) -> dict:
     try:
         before = scene_png(world)
         # the executor gets the robot's body only; the exact final scene is taken here, for evaluation
-        result = execute_plan(Body(world, world.robot), ctx.load("plan"), replan, ctx.config.execution,
+        result = execute_plan(Body(world, world.robot, ctx.config.vision), ctx.load("plan"), replan, ctx.config.execution,
                               sigma=p["vision"]["sigma"], seed=derive_seed(p["seed"], "execute"), fps=p["vision"]["fps"])
         final_truth = true_scene(world)
         after = scene_png(world)
@@ -50,7 +50,7 @@ def run(ctx: StageContext) -> dict:
 STAGE = Stage(
     name="execute", inputs=("plan", "concepts"),
     outputs=("execution_log", "final_scene", "final_truth", "scene_before", "scene_after"),
-    config=("sim", "execution", "planning"),  # replanning uses the planner
+    config=("sim", "execution", "planning", "vision"),  # replanning uses the planner; looks use the camera
     params=params, run=run, reads_scenario=True,
     description="the learning robot executes the plan, checking each effect by perception, replanning",
 )

@@ -15,19 +15,20 @@ def params(spec: RunSpec) -> dict:
 def run(ctx: StageContext) -> dict:
     # The simulator builds the world from the scenario; the stage passes on only what the
     # robot's camera and its object knowledge give.
-    from knoxel.sim import build_reproduction, derive_seed, perceive_scene
+    from knoxel.sim import Body, build_reproduction, derive_seed
 
     p = ctx.params
     world = build_reproduction(ctx.scenario, ctx.config.sim)
     try:
-        scene = perceive_scene(world, p["vision"]["sigma"], derive_seed(p["seed"], "scene"),
-                               n_frames=ctx.config.execution.n_frames, fps=p["vision"]["fps"])
+        body = Body(world, world.robot, ctx.config.vision)
+        scene = body.look(p["vision"]["sigma"], derive_seed(p["seed"], "scene"), ctx.config.execution.n_frames,
+                          p["vision"]["fps"])
     finally:
         world.close()
     return {"scene": scene}
 
 
 STAGE = Stage(
-    name="scene", inputs=(), outputs=("scene",), config=("sim", "execution.n_frames"), params=params, run=run, reads_scenario=True,
+    name="scene", inputs=(), outputs=("scene",), config=("sim", "execution.n_frames", "vision"), params=params, run=run, reads_scenario=True,
     description="the learning robot perceives the reproduction scene",
 )

@@ -18,10 +18,11 @@ def run(ctx: StageContext) -> dict:
 
     record = simulate_demonstrations(ctx.scenario, ctx.config.sim)
     ctx.notes["attempts"] = {str(k): v for k, v in record.attempts.items()}  # per demonstration, the recorded one last
-    return {"true_poses": record.true_poses, "objects": record.objects, "demo_steps": record.demo_steps}
+    return {"true_poses": record.true_poses, "objects": record.objects, "demo_steps": record.demo_steps,
+            "body_states": record.body_states}
 
 
 STAGE = Stage(
-    name="simulate", inputs=(), outputs=("true_poses", "objects", "demo_steps"), config=("sim",), params=params, run=run, reads_scenario=True,
+    name="simulate", inputs=(), outputs=("true_poses", "objects", "demo_steps", "body_states"), config=("sim",), params=params, run=run, reads_scenario=True,
     description="pybullet: the demonstrating robot carries out every demonstration step",
 )
