@@ -13,7 +13,7 @@ def params(spec: RunSpec) -> dict:
     s = scenario_fingerprint(spec.scenario)
     reproduction = {k: v for k, v in s["reproduction"].items() if k != "expect"}
     return {
-        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
+        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "scenario_vision": s["vision"],
         **problem_stage.params(spec.known()),
     }
 
@@ -36,7 +36,7 @@ def run(ctx: StageContext) -> dict:
         before = scene_png(world)
         # the executor gets the robot's body only; the exact final scene is taken here, for evaluation
         result = execute_plan(Body(world, world.robot, ctx.config.vision), ctx.load("plan"), replan, ctx.config.execution,
-                              sigma=p["vision"]["sigma"], seed=derive_seed(p["seed"], "execute"), fps=p["vision"]["fps"])
+                              sigma=p["scenario_vision"]["sigma"], seed=derive_seed(p["seed"], "execute"), fps=p["scenario_vision"]["fps"])
         final_truth = true_scene(world)
         after = scene_png(world)
     finally:

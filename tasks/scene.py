@@ -8,7 +8,7 @@ def params(spec: RunSpec) -> dict:
     s = scenario_fingerprint(spec.scenario)
     reproduction = {k: v for k, v in s["reproduction"].items() if k != "expect"}
     return {
-        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "vision": s["vision"],
+        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "scenario_vision": s["vision"],
     }
 
 
@@ -21,8 +21,8 @@ def run(ctx: StageContext) -> dict:
     world = build_reproduction(ctx.scenario, ctx.config.sim)
     try:
         body = Body(world, world.robot, ctx.config.vision)
-        scene = body.look(p["vision"]["sigma"], derive_seed(p["seed"], "scene"), ctx.config.execution.n_frames,
-                          p["vision"]["fps"])
+        scene = body.look(p["scenario_vision"]["sigma"], derive_seed(p["seed"], "scene"), ctx.config.execution.n_frames,
+                          p["scenario_vision"]["fps"])
     finally:
         world.close()
     return {"scene": scene}
