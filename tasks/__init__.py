@@ -45,7 +45,8 @@ def dependencies(stages: dict[str, Stage], writer: dict[str, str]) -> dict[str, 
     for name, stage in stages.items():
         unwritten = [i for i in stage.inputs if i not in writer]
         if unwritten:
-            raise ValueError(f"stage {name} reads {', '.join(unwritten)}, which no stage writes")
+            raise ValueError(f"stage {name} reads {', '.join(unwritten)}, which no stage writes "
+                             f"(no module of tasks/ declares it among its outputs)")
         deps[name] = {writer[i] for i in stage.inputs}
     return deps
 

@@ -9,6 +9,8 @@ from typing import Optional
 
 import typer
 
+from knoxel.commands import flag
+
 
 def register(app: typer.Typer) -> None:
     @app.command()
@@ -16,9 +18,9 @@ def register(app: typer.Typer) -> None:
              out: Optional[Path] = typer.Option(None, "--out", help="folder for the .rrd files (default DATA/view)"),
              fps: float = typer.Option(10.0, "--fps", help="poses recorded per simulated second"),
              image_fps: float = typer.Option(2.0, "--image-fps", help="camera images per simulated second (0: none)"),
-             serve: bool = typer.Option(False, "--serve", help="then serve Rerun's web viewer on them (Ctrl-C stops)"),
+             serve: bool = flag("--serve", help="then serve Rerun's web viewer on them (Ctrl-C stops)"),
              port: int = typer.Option(9090, "--port", help="the web viewer's port, with --serve"),
-             debug: bool = typer.Option(False, "--debug", help="show tracebacks")) -> None:
+             debug: bool = flag("--debug", help="show tracebacks")) -> None:
         """Write a Rerun recording (.rrd) of each demonstration and of the reproduction, and print their paths."""
         from knoxel.cli import _fail
 

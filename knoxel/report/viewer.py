@@ -222,7 +222,9 @@ def scenario_of(store) -> Scenario:
     runs = store.runs()
     if not runs:
         raise InputError(f"{store.root}: no run recorded here")
-    return load_scenario(runs[-1]["scenario"])
+    from knoxel.resources import scenario_file
+
+    return load_scenario(scenario_file(runs[-1]["scenario"]))  # a relative path: as given, or a shipped one
 
 
 def write_recordings(data: str | Path, out: str | Path | None = None, fps: float = 10.0,

@@ -29,8 +29,11 @@ def test_paper_scenarios_are_the_shared_ones():
     shared = ROOT.parent / "shared" / "scenarios"
     if not shared.is_dir():
         pytest.skip("no shared/ beside the checkout")
+    schema_comment = "# yaml-language-server: $schema=../docs/scenario.schema.json\n"
     for f in shared.glob("*.yaml"):
-        assert (ROOT / "scenarios" / f.name).read_text() == f.read_text()
+        shipped = (ROOT / "scenarios" / f.name).read_text()
+        # the shipped copy adds one first line: the schema editors validate and complete it with
+        assert shipped.startswith(schema_comment) and shipped[len(schema_comment):] == f.read_text()
 
 
 def test_models_are_typed():

@@ -168,9 +168,10 @@ def test_every_module_edit_reruns_exactly_the_stages_that_run_it(project_copy):
 # learning robot looks through sim.camera and judges effects with relations; the scene is
 # built with the robot and the simulator's parameters.)
 TABLE = {
-    "knoxel/planning/problem.py": {"problem", "plan", "execute", "outcome"},
+    # the domain is written from the problem's task (it declares only the types the problem has objects of)
+    "knoxel/planning/problem.py": {"domain", "problem", "plan", "execute", "outcome"},
     "knoxel/sim/camera.py": {"camera", "scene", "execute"},
-    "knoxel/relations.py": {"knoxels", "projections", "clusters", "concepts", "problem", "plan", "execute",
+    "knoxel/relations.py": {"knoxels", "projections", "clusters", "concepts", "domain", "problem", "plan", "execute",
                             "outcome"},
     # the camera stage rebuilds the demonstration's robot to render it
     "knoxel/sim/robot.py": {"simulate", "camera", "scene", "execute"},

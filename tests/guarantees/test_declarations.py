@@ -18,7 +18,7 @@ import yaml
 from knoxel.store import ArtifactRef, Catalog, Store
 from knoxel.tasks import ORDER, STAGES, RunSpec
 from knoxel.tasks._stage import Stage, UndeclaredParameter, execute_stage
-from tests.conftest import ROOT, SCENARIOS
+from tests.support import ROOT, SCENARIOS
 
 V = "2026-01-01T00.00.00.000Z"
 

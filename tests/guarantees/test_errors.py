@@ -59,9 +59,12 @@ def test_a_missing_or_broken_stage_module_is_an_error(project_copy, fault):
     quiet = _knoxel(project_copy, *args)
     assert quiet.returncode != 0
     lines = quiet.stderr.strip().splitlines()
-    assert len(lines) == 1 and ("tasks.clusters" in lines[0] or "clusters.py" in lines[0]), quiet.stderr
+    # the stages are the modules found in tasks/: a missing one is seen as the artifact it wrote
+    # that another stage reads and none writes now; a broken one by its import error
+    named = "reads clusters, which no stage writes" if fault == "missing" else "clusters.py"
+    assert len(lines) == 1 and (named in lines[0] or "tasks.clusters" in lines[0]), quiet.stderr
     assert "Traceback" not in quiet.stderr
     assert not (project_copy / "data" / "true_poses.parquet").exists()  # nothing ran
     loud = _knoxel(project_copy, *args, "--debug")
     assert loud.returncode != 0 and "Traceback" in loud.stderr
-    assert ("ModuleNotFoundError" if fault == "missing" else "SyntaxError") in loud.stderr
+    assert ("ValueError" if fault == "missing" else "SyntaxError") in loud.stderr

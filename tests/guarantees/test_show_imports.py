@@ -1,5 +1,6 @@
 """Issue 22 point 6: `knoxel show` costs about what a bare pandas read of the file costs, so it
-imports neither Prefect nor the simulator, nor Kedro's datasets or pandera (SQLAlchemy, Dask).
+imports neither Prefect nor the simulator, nor Kedro's datasets or pandera (SQLAlchemy, Dask). It
+does read the stages' declarations (``knoxel.tasks``): which stage writes an artifact is theirs.
 Checked by the ``sys.modules`` of a fresh interpreter running the command, never by a clock
 (benchmarks/bench_show.py measures the time beside the bare read)."""
 
@@ -15,7 +16,7 @@ import pytest
 from knoxel.store import Store
 from tests.support import ROOT
 
-NEVER = ("prefect", "pybullet", "knoxel.sim", "knoxel.tasks", "unified_planning", "kedro", "kedro_datasets",
+NEVER = ("prefect", "pybullet", "knoxel.sim", "unified_planning", "kedro", "kedro_datasets",
          "pandera", "sqlalchemy", "dask", "matplotlib")
 
 RUN = """

@@ -95,7 +95,7 @@ def test_the_frame_is_a_function_of_images_masks_and_the_known_table():
 def test_an_object_out_of_view_is_absent_and_remembered_where_last_seen():
     scenario = load_scenario(SCENARIOS / "experiment1.yaml")
     with build_reproduction(scenario) as world:
-        body = Body(world, world.robot, VisionParams())
+        body = Body(world, world.robot, VisionParams(model="rendered"))
         first = body.look(0.0, seed=1, n_frames=2, fps=30.0).set_index("object_id")
         assert first["seen"].all() and set(first.index) == set(world.objects)
         gone = "yellow_prism_r"
