@@ -147,6 +147,12 @@ final_truth:
   metadata: {knoxel: {schema: scene, evaluation_only: true,
     description: "the simulator's exact final scene"}}
 
+reproduction_states:
+  type: pandas.ParquetDataset
+  filepath: reproduction_states.parquet
+  metadata: {knoxel: {schema: reproduction_states, evaluation_only: true,
+    description: "every movable body's pose and joint positions while the learning robot executes, at the camera's frame rate (for knoxel view)"}}
+
 scene_after:
   type: pillow.ImageDataset
   filepath: scene_after.png

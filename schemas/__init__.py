@@ -4,7 +4,7 @@
 against its schema when a stage writes it and again when any stage reads it.
 """
 
-from knoxel.schemas.frames import BodyStates, Frames, TruePoses
+from knoxel.schemas.frames import BodyStates, Frames, ReproductionStates, TruePoses
 from knoxel.schemas.objects import Objects, Scene
 from knoxel.schemas.demo_steps import DemoSteps
 from knoxel.schemas.keyframes import Keyframes, Omus
@@ -18,6 +18,7 @@ SCHEMAS = {
     "frames": Frames,
     "true_poses": TruePoses,
     "body_states": BodyStates,
+    "reproduction_states": ReproductionStates,
     "objects": Objects,
     "scene": Scene,
     "demo_steps": DemoSteps,

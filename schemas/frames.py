@@ -27,16 +27,12 @@ class TruePoses(Frames):
     yaw: Series[float] = col("rotation about world z (rad)")
 
 
-class BodyStates(Table):
-    """EVALUATION ONLY: every movable body's state at each recorded frame of every demonstration.
+class _States(Table):
+    """Every movable body's state at each recorded frame: the objects and the robot's bodies, as
+    the physics left them (the camera stage renders them again; ``knoxel view`` replays them)."""
 
-    The objects and the robot's bodies, as the physics left them: the camera stage puts a
-    rebuilt world into each state and renders it, so a camera parameter changes no physics.
-    """
-
-    demo: Series[int] = col("demonstration index, 0-based, in scenario order", ge=0)
-    frame: Series[int] = col("recorded frame index within the demonstration, 0-based (as in true_poses)", ge=0)
-    time: Series[float] = col("time since the demonstration started (s)", ge=0)
+    frame: Series[int] = col("recorded frame index, 0-based (as in true_poses)", ge=0)
+    time: Series[float] = col("time since the recording started (s)", ge=0)
     body: Series[str] = col("the object's id, or robot<k>: the k-th other movable body (robot base, arm) in creation order")
     x: Series[float] = col("base position, world frame (m)")
     y: Series[float] = col("base position, world frame (m)")
@@ -46,3 +42,13 @@ class BodyStates(Table):
     qz: Series[float] = col("base orientation quaternion, z")
     qw: Series[float] = col("base orientation quaternion, w")
     joints: Series[object] = col("list of the body's joint positions by joint index (rad or m); empty for an object")
+
+
+class BodyStates(_States):
+    """EVALUATION ONLY: every movable body's state at each recorded frame of every demonstration."""
+
+    demo: Series[int] = col("demonstration index, 0-based, in scenario order", ge=0)
+
+
+class ReproductionStates(_States):
+    """EVALUATION ONLY: every movable body's state at each recorded frame while the learning robot executes."""

@@ -34,22 +34,24 @@ def run(ctx: StageContext) -> dict:
     world = build_reproduction(ctx.scenario, ctx.config.sim)
     try:
         before = scene_png(world)
+        world.start_state_log(p["scenario_vision"]["fps"])  # for knoxel view: at the camera's frame rate
         # the executor gets the robot's body only; the exact final scene is taken here, for evaluation
         result = execute_plan(Body(world, world.robot, ctx.config.vision), ctx.load("plan"), replan, ctx.config.execution,
                               sigma=p["scenario_vision"]["sigma"], seed=derive_seed(p["seed"], "execute"), fps=p["scenario_vision"]["fps"])
+        states = world.stop_state_log()
         final_truth = true_scene(world)
         after = scene_png(world)
     finally:
         world.close()
     return {
         "execution_log": result.log, "final_scene": result.final_scene, "final_truth": final_truth,
-        "scene_before": before, "scene_after": after,
+        "scene_before": before, "scene_after": after, "reproduction_states": states,
     }
 
 
 STAGE = Stage(
     name="execute", inputs=("plan", "concepts"),
-    outputs=("execution_log", "final_scene", "final_truth", "scene_before", "scene_after"),
+    outputs=("execution_log", "final_scene", "final_truth", "scene_before", "scene_after", "reproduction_states"),
     config=("sim", "execution", "planning", "vision"),  # replanning uses the planner; looks use the camera
     params=params, run=run, reads_scenario=True,
     description="the learning robot executes the plan, checking each effect by perception, replanning",

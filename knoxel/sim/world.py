@@ -160,6 +160,7 @@ class World:
         self.objects: dict[str, SimObject] = {}
         self._by_body: dict[int, str] = {}
         self._recording: _Recording | None = None
+        self._state_log: _Recording | None = None  # body states only, beside any recording (start_state_log)
         self.robot = None  # set by knoxel.sim.robot.Robot
         self.rest = RestGuard(self)
         cid = self.client
@@ -308,6 +309,9 @@ class World:
             rec = self._recording
             if rec is not None and self.time >= rec.next_t - 1e-9:
                 self._sample(rec)
+            log = self._state_log
+            if log is not None and self.time >= log.next_t - 1e-9:
+                self._log_states(log)
 
     def wait(self, seconds: float) -> None:
         self.step(max(0, int(round(seconds * self.params.physics_hz))))
@@ -373,6 +377,23 @@ class World:
         df = pd.DataFrame(rec.rows, columns=cols[1:])
         df.insert(0, "demo", demo)
         return df
+
+    def start_state_log(self, fps: float) -> None:
+        """Record every movable body's state at ``fps`` Hz of sim time from now, independently of
+        ``start_recording`` (the learning robot's looks record frames of their own meanwhile)."""
+        self._state_log = _Recording(fps=fps, t0=self.time, next_t=self.time, bodies=True)
+        self._log_states(self._state_log)
+
+    def stop_state_log(self) -> pd.DataFrame:
+        """End the state log; schemas.ReproductionStates rows."""
+        log, self._state_log = self._state_log, None
+        return pd.DataFrame(log.states if log is not None else [], columns=STATE_COLUMNS[1:])
+
+    def _log_states(self, log: _Recording) -> None:
+        t = round(self.time - log.t0, 9)
+        log.states.extend((log.frame, t, *state) for state in self.body_states())
+        log.frame += 1
+        log.next_t = log.t0 + log.frame / log.fps
 
     def _sample(self, rec: _Recording) -> None:
         t = round(self.time - rec.t0, 9)
