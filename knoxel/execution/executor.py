@@ -54,6 +54,7 @@ from knoxel.relations import AT_CONTEXT, classify, relation_features
 from knoxel.execution import targets
 from knoxel.scenario import Desk
 from knoxel.sim import Body, derive_seed
+from knoxel.sim.outcome import SkillOutcome
 
 LOG_COLUMNS = ["attempt", "step", "action", "arguments", "t_start", "t_end", "robot_desk", "observed", "poses", "note"]
 
@@ -274,8 +275,10 @@ class _Executor:
         """The highest top the carried ``obj`` must clear at ``desk``, as last perceived."""
         return targets.clear_top(self.scene, desk, self.body.desk_top, exclude=(obj,))
 
-    def act(self, action: str, args: Sequence[str], then, spot, drop: float | None):
-        """Run the step's skill, aimed by the last look; None when perception gives it no target."""
+    def act(self, action: str, args: Sequence[str], then, spot, drop: float | None, aim_offset=None):
+        """Run the step's skill, aimed by the last look; None when perception gives it no target.
+
+        ``aim_offset`` (xy, m): an injected fault of a pick (``ExecParams.fault_aim_offset``)."""
         b, scene = self.body, self.scene
         if action == "move":
             return b.drive_to(args[1])
@@ -285,7 +288,7 @@ class _Executor:
                 return None
             desk = str(scene.loc[scene.object_id == o, "desk"].iloc[0])
             return b.pick(o, targets.centre(scene, o), self.clear_top(desk, o),
-                          targets.neighbours(scene, desk, exclude=(o,)), then=then)
+                          targets.neighbours(scene, desk, exclude=(o,)), then=then, aim_offset=aim_offset)
         if action in ("place-on", "place-in") and not (scene.object_id == args[1]).any():
             return None
         if action == "place-on":
@@ -322,6 +325,7 @@ class _Executor:
             if act not in ACTIONS:
                 return False, f"unknown action {act!r} in the plan"
         fault = self.params.fault_step if attempt == 0 else None
+        miss = self.params.fault_aim_offset if attempt == 0 else None
         established: dict[str, tuple[int, str, list[str]]] = {}  # object -> (step, place action, args)
         spots: dict[int, tuple[str, tuple[float, float]] | None] = {}
         note_prefix = first_note
@@ -344,15 +348,19 @@ class _Executor:
             if fault is not None and action in PLACES and i >= fault:
                 drop, fault = self.params.fault_fraction, None
                 notes.append(f"fault injected: grasp released at {drop:g} of the carry")
+            aim = None
+            if miss is not None and action in PICKS:
+                aim, miss = (miss, 0.0), None
+                notes.append(f"fault injected: pick aimed {aim[0]:+g} m along x beside the perceived object")
             if action in ("place-on-desk", "place-at") and spot is None:
                 result = None
                 notes.append(f"no free spot on {args[1]} for {args[0]}")
             else:
-                result = self.act(action, args, then, spot, drop)
-                # the skill's own verdict comes from the simulator's true poses: the robot does not
-                # know it. It knows what its gripper did (dropped) and why a skill could not start.
-                if result is not None and result.note and result.note != "effect does not hold":
-                    notes.append(f"skill: {result.note}")
+                result = self.act(action, args, then, spot, drop, aim)
+                # the skill's truth verdict stays in the simulator: the robot knows only how the skill
+                # ended by its own senses (could not start, the fingers closed on nothing, the grasp let go)
+                if result is not None and result.outcome is not SkillOutcome.DONE:
+                    notes.append(f"skill {result.outcome.value}" + (f": {result.note}" if result.note else ""))
             park = action in PLACES or (action in PICKS and self.body.holding is None)
             before = self.scene
             scene = self.look(park=park, colours=False)

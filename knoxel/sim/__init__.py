@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from knoxel.sim.demonstrate import SimRecord, build_demo_world, run_step, simulate_demonstration, simulate_demonstrations
     from knoxel.sim.params import SimParams, derive_seed
     from knoxel.sim.reproduction import build_reproduction, perceive_scene, true_scene
-    from knoxel.sim.robot import Robot, SkillResult
+    from knoxel.sim.robot import Robot, SkillOutcome, SkillResult
     from knoxel.sim.world import Pose, SimObject, World
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, __file__)

@@ -3,7 +3,9 @@
 The joints are driven kinematically along minimum-jerk trajectories (``_apply`` sets their
 states and the position motors hold them); Cartesian hand paths are solved with pybullet's
 IK at ``SimParams.ik_hz`` and interpolated between. A grasp is a fixed constraint between the
-hand and the object, which then moves only through the physics.
+hand and the object that forms and breaks by what the finger pads touch
+(``knoxel.sim.gripper``); the object then moves only through the physics. Joints and links are
+found by their URDF names (``PANDA_ARM_JOINTS``, ``TCP_LINK``), not by index.
 """
 
 from __future__ import annotations
@@ -17,10 +19,8 @@ from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner
 
 from knoxel.sim.base import MIN_JERK_PEAK, BasePose, _min_jerk, _turn_xy, _wrap
 
-ARM = [0, 1, 2, 3, 4, 5, 6]
-FINGERS = [9, 10]
-IK_JOINTS = ARM + FINGERS
-TCP = 11  # panda_grasptarget: between the finger pads
+PANDA_ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+TCP_LINK = "panda_grasptarget"  # between the finger pads
 HOME = [0.0, -0.5, 0.0, -2.6, 0.0, 2.1, math.pi / 4]
 # Posture for driving and after a put-down: the hand folded back high over the base, every link
 # from the elbow on within 0.23 m ahead of the base centre and above 1.13 m, so clear of every
@@ -47,13 +47,6 @@ class _Settle:
     since: float | None = None
 
 
-@dataclass
-class _Held:
-    obj: str
-    constraint: int
-    width: float
-
-
 class Arm:
     """Arm motion of a ``Robot`` (a mixin: the robot holds the state it uses)."""
 
@@ -63,11 +56,11 @@ class Arm:
 
     def tcp(self) -> np.ndarray:
         self.sync()
-        return np.array(p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=self.cid)[4])
+        return np.array(p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True, physicsClientId=self.cid)[4])
 
     def _tcp_orn(self):
         self.sync()
-        return p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=self.cid)[5]
+        return p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True, physicsClientId=self.cid)[5]
 
     def _apply(self, base: BasePose, q, finger: float, zero_velocity: bool = False) -> None:
         """Command the base pose, joints and fingers (with the velocities that lead there from the
@@ -80,7 +73,8 @@ class Arm:
             vw = ([(base.x - prev.x) / dt, (base.y - prev.y) / dt, 0], [0, 0, _wrap(base.yaw - prev.yaw) / dt])
         self._last_base = BasePose(base.x, base.y, base.yaw)
         last_q = getattr(self, "_last_q", None)
-        targets = [float(v) for v in q] + [finger, finger]
+        fingers = self.gripper.fingers(finger)
+        targets = [float(v) for v in q] + [float(f) for f in fingers]
         if zero_velocity or last_q is None:
             vels = [0.0] * len(targets)
         else:
@@ -92,8 +86,9 @@ class Arm:
         q = np.array(q, dtype=float)
         # knoxel.sim.rest: a bound on how far the hand (and what it holds) moved
         self.travel += math.hypot(base.x - self.base.x, base.y - self.base.y) + LEVER * (
-            abs(_wrap(base.yaw - self.base.yaw)) + float(np.abs(q - self.q).sum())) + 2 * abs(finger - self.finger)
-        self.base, self.q, self.finger = base, q, finger
+            abs(_wrap(base.yaw - self.base.yaw)) + float(np.abs(q - self.q).sum())) + 2 * sum(
+            abs(a - b) for a, b in zip(fingers, self._fingers))
+        self.base, self.q, self.finger, self._fingers = base, q, finger, fingers
 
     def sync(self) -> None:
         """Write the last commanded state into pybullet, if it is not there yet."""
@@ -109,19 +104,23 @@ class Arm:
                                           physicsClientId=cid)
         if vw is not None:
             p.resetBaseVelocity(self.arm, vw[0], vw[1], physicsClientId=cid)
-        p.resetJointStatesMultiDof(self.arm, IK_JOINTS, [[v] for v in targets], [[v] for v in vels],
+        p.resetJointStatesMultiDof(self.arm, self.ik_joints, [[v] for v in targets], [[v] for v in vels],
                                    physicsClientId=cid)
-        p.setJointMotorControlArray(self.arm, IK_JOINTS, p.POSITION_CONTROL, targetPositions=targets,
+        p.setJointMotorControlArray(self.arm, self.ik_joints, p.POSITION_CONTROL, targetPositions=targets,
                                     forces=[500.0] * 7 + [100.0, 100.0], physicsClientId=cid)
 
     def _step(self, base: BasePose, q, finger: float) -> None:
         moved = (base.x, base.y, base.yaw) != (self.base.x, self.base.y, self.base.yaw) \
-            or finger != self.finger or bool((np.asarray(q, dtype=float) != self.q).any())
+            or self.gripper.fingers(finger) != self._fingers or bool((np.asarray(q, dtype=float) != self.q).any())
         if moved or not self._still:
             # a still robot was set once with zero velocity; its position motors hold it
             self._apply(base, q, finger, zero_velocity=not moved)
         self._still = not moved
         self.world.step()
+        g = self.gripper
+        if g.closing or g.held is not None or g.stops != [None, None]:
+            self.sync()  # the pads feel the state just simulated
+            g.after_step(self.finger)
         for w in self._watch:
             if self.world.is_still(w.obj):
                 if w.since is None:
@@ -145,12 +144,12 @@ class Arm:
         aim = target.copy()
         q = np.asarray(q_seed, dtype=float)
         for _ in range(4):
-            sol = p.calculateInverseKinematics(self.arm, TCP, aim.tolist(), orn, self._lower, self._upper,
+            sol = p.calculateInverseKinematics(self.arm, self.tcp_link, aim.tolist(), orn, self._lower, self._upper,
                                                self._ranges, REST, maxNumIterations=30, residualThreshold=1e-6,
                                                physicsClientId=cid)
             q = np.array(sol[:7])
             self._set_arm(q)
-            err = target - np.array(p.getLinkState(self.arm, TCP, computeForwardKinematics=True,
+            err = target - np.array(p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True,
                                                    physicsClientId=cid)[4])
             if np.linalg.norm(err) < tol:
                 break
@@ -163,7 +162,7 @@ class Arm:
         return q
 
     def _set_arm(self, q) -> None:
-        p.resetJointStatesMultiDof(self.arm, ARM, [[float(v)] for v in q], physicsClientId=self.cid)
+        p.resetJointStatesMultiDof(self.arm, self.arm_joints, [[float(v)] for v in q], physicsClientId=self.cid)
 
     def _hand_line(self, goal, speed: float, finger: float | None = None,
                    on_progress: Callable[[float], bool] | None = None, turn: float = 0.0) -> bool:
@@ -226,29 +225,29 @@ class Arm:
     def _down_orn(self):
         return p.getQuaternionFromEuler([math.pi, 0, self._hand_yaw])
 
-    def _robot_collides_with(self, obj: str, enable: bool) -> None:
-        body = self.world.objects[obj].body
-        for link in range(-1, self.n_links):
-            p.setCollisionFilterPair(self.arm, body, link, -1, int(enable), physicsClientId=self.cid)
-        p.setCollisionFilterPair(self.base_body, body, -1, -1, int(enable), physicsClientId=self.cid)
-
-    def _attach(self, obj: str, width: float) -> None:
-        cid = self.cid
+    def _attach(self, width: float) -> str | None:
+        """End a close: the object both pads touch is held (None: nothing between the fingers)."""
         self.sync()
-        body = self.world.objects[obj].body
-        ls = p.getLinkState(self.arm, TCP, computeForwardKinematics=True, physicsClientId=cid)
-        ppos, porn = ls[0], ls[1]
-        cpos, corn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-        inv_pos, inv_orn = p.invertTransform(ppos, porn)
-        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, cpos, corn)
-        c = p.createConstraint(self.arm, TCP, body, -1, p.JOINT_FIXED, [0, 0, 0], rel_pos, [0, 0, 0],
-                               parentFrameOrientation=rel_orn, childFrameOrientation=[0, 0, 0, 1],
-                               physicsClientId=cid)
-        p.changeConstraint(c, maxForce=self.params.grasp_force, physicsClientId=cid)
-        self.held = _Held(obj=obj, constraint=c, width=width)
+        return self.gripper.grasp(width)
 
     def _release(self) -> float:
-        p.removeConstraint(self.held.constraint, physicsClientId=self.cid)
-        self.held = None
+        self.gripper.release()
         self._grasp_offset = None
         return self.world.time
+
+    def open_hand(self, by: float | None = None) -> None:
+        """Let go and open each finger by ``by`` (default ``SimParams.grip_loosen``) from where it stopped."""
+        self.gripper.open()
+        self._grasp_offset = None
+        self._loosen(self.params.grip_loosen if by is None else by)
+
+    def _loosen(self, by: float) -> None:
+        """Open each finger by ``by`` from where it stopped, over ``grip_time`` (the hand holds still)."""
+        g = self.gripper
+        start = list(self._fingers)
+        self.finger = min(start)
+        n = max(1, int(math.ceil(self.params.grip_time * self.params.physics_hz)))
+        for k in range(1, n + 1):
+            s = _min_jerk(k / n)
+            g.stops = [f + by * s for f in start]
+            self._step(self.base, self.q, self.finger)

@@ -19,6 +19,7 @@ import pandas as pd
 
 from knoxel.scenario import Desk
 from knoxel.sim.grasp import Obstacle
+from knoxel.sim.outcome import SkillOutcome
 from knoxel.sim.reproduction import perceive_scene
 from knoxel.sim.robot import Robot
 from knoxel.sim.world import World
@@ -26,18 +27,26 @@ from knoxel.sim.world import World
 
 @dataclass(frozen=True)
 class Act:
-    """What the robot knows of a skill it ran: it could not start (``note``), or the grasp let go."""
+    """What the robot knows of a skill it ran: how it ended (``SkillOutcome``, never
+    ``EFFECT_NOT_HELD``: that is the simulator's verdict) and why (``note``)."""
 
-    started: bool
-    dropped: bool = False
+    outcome: SkillOutcome
     note: str = ""
+
+    @property
+    def started(self) -> bool:
+        return self.outcome is not SkillOutcome.NOT_STARTED
+
+    @property
+    def dropped(self) -> bool:
+        return self.outcome is SkillOutcome.DROPPED
 
 
 def _act(result) -> Act:
-    # the skill's truth verdict (``result.ok``) stays here: the robot does not know it
-    started = not result.note or result.note in ("effect does not hold", "dropped mid-carry")
-    note = "" if result.note in ("effect does not hold",) else result.note
-    return Act(started=started, dropped=bool(result.dropped), note=note)
+    # the skill's truth verdict (``result.ok``, ``EFFECT_NOT_HELD``) stays here: the robot does not know it
+    if result.outcome is SkillOutcome.EFFECT_NOT_HELD:
+        return Act(SkillOutcome.DONE)
+    return Act(result.outcome, result.note)
 
 
 class Body:
@@ -50,6 +59,7 @@ class Body:
         self.desk_top: float = world.desk_top
         self.pallet_wall: float = world.params.pallet_wall
         self.__colours: dict | None = None
+        self.__settle = world.params.blind_settle
 
     # ------------------------------------------------------------------ the robot's own state
     @property
@@ -80,8 +90,8 @@ class Body:
         return perceive_scene(self.__world, sigma, seed, n_frames, fps, colours=self.__colours)
 
     def wait(self, seconds: float) -> None:
-        """Let time pass (everything keeps moving through the physics)."""
-        self.__world.wait(seconds)
+        """Let time pass (everything keeps moving through the physics; the gripper keeps feeling)."""
+        self.__robot._hold_still(seconds)
 
     # ------------------------------------------------------------------ skills
     def drive_to(self, desk: str) -> Act:
@@ -91,20 +101,25 @@ class Body:
         return _act(self.__robot.park())
 
     def pick(self, obj: str, at: Sequence[float], clear_top: float, neighbours: Sequence[Obstacle],
-             then: Sequence[float] | None = None) -> Act:
+             then: Sequence[float] | None = None, aim_offset: Sequence[float] | None = None) -> Act:
         """Grasp ``obj`` perceived centred at ``at`` (xyz), beside the perceived ``neighbours``;
-        ``then``: the xy it goes to next."""
+        ``then``: the xy it goes to next. ``aim_offset`` (xy, m): an injected fault, the hand
+        goes this far beside ``at`` (the robot still believes it aimed at ``at``)."""
+        if aim_offset is not None:
+            self.__robot.aim_offset = np.asarray(aim_offset, dtype=float)
         return _act(self.__robot.pick(obj, then=then, at=at, clear_top=clear_top, neighbours=neighbours))
 
+    # a put-down is followed by a fixed wait (``SimParams.blind_settle``), not by the true speed
     def place_on(self, obj: str, target: str, support_xy: Sequence[float], support_top: float, clear_top: float,
                  drop_at_fraction: float | None = None) -> Act:
         return _act(self.__robot.place_on(obj, target, drop_at_fraction, support=(support_xy, support_top),
-                                          clear_top=clear_top))
+                                          clear_top=clear_top, settle=self.__settle))
 
     def place_in(self, obj: str, pallet: str, slot_xy: Sequence[float], floor_z: float, clear_top: float,
                  drop_at_fraction: float | None = None) -> Act:
-        return _act(self.__robot.place_in(obj, pallet, drop_at_fraction, slot=(slot_xy, floor_z), clear_top=clear_top))
+        return _act(self.__robot.place_in(obj, pallet, drop_at_fraction, slot=(slot_xy, floor_z), clear_top=clear_top,
+                                          settle=self.__settle))
 
     def place_at(self, obj: str, desk: str, xy: Sequence[float], clear_top: float,
                  drop_at_fraction: float | None = None) -> Act:
-        return _act(self.__robot.place_at(obj, desk, xy, drop_at_fraction, clear_top=clear_top))
+        return _act(self.__robot.place_at(obj, desk, xy, drop_at_fraction, clear_top=clear_top, settle=self.__settle))

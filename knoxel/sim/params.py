@@ -60,15 +60,19 @@ class SimParams(BaseModel):
     grasp_descent_factor: float = Field(0.5, gt=0, le=1, description="hand speed of the final grasp descent over approach_speed")
     hand_margin: float = Field(0.01, ge=0, description="least gap kept between the hand and a neighbour taller than its underside at a grasp; closer, a cube or cylinder is gripped turned a quarter when that leaves more room (m)")
     finger_play: float = Field(0.015, ge=0, description="extra opening of each finger over the object's half width on approach (m)")
-    finger_squeeze: float = Field(0.001, ge=0, description="each finger closes this far inside the object's half width (m)")
-    grasp_force: float = Field(60.0, gt=0, description="strongest force the grasp holds before it slips (N)")
+    pad_touch: float = Field(0.001, gt=0, description="a finger pad within this distance of an object touches it (the "
+                             "gripper's tactile threshold: a grasp holds only while both pads touch) (m)")
+    grasp_force: float = Field(60.0, gt=0, description="strongest force the grasp holds before it slips, its pads lose "
+                               "touch and it breaks (N)")
     lift_min: float = Field(0.08, gt=0, description="least height a picked object is lifted by (m)")
     pause_before_release: float = Field(0.1, ge=0, description="the hand holds still this long before it opens (s)")
     grip_loosen: float = Field(0.003, ge=0, description="how far each finger opens on release (m)")
     retreat_rise: float = Field(0.08, ge=0, description="least rise of the hand after a release (m)")
     retreat_above_carry: float = Field(0.05, ge=0, description="the hand rises at least this far above the carry height after a release (m)")
     rest_confirm: float = Field(0.1, gt=0, description="a released object must stay still this long to count as at rest (s)")
-    robot_hits_objects: bool = Field(True, description="robot links collide with objects it does not carry")
+    blind_settle: float = Field(
+        1.5, ge=0, description="the learning robot's wait after a put-down, a fixed time: it reads no speed from the "
+        "simulator (the demonstrator waits until the object's true speed is low) (s)")
     # timing of demonstrations
     start_rest: float = Field(1.5, ge=1.0, description="rest before the first demonstration step (s)")
     rest_time: float = Field(1.5, ge=1.0, description="rest of everything after each step once the object is still (s)")

@@ -6,9 +6,11 @@ paths around desks) ``knoxel.sim.base``. Timings and offsets are ``SimParams`` f
 
 The base and the arm joints are driven kinematically along smooth (minimum-jerk)
 trajectories; the arm follows Cartesian paths solved with pybullet's IK. A grasped object
-is held by a fixed constraint and moves only through the physics; after release it comes
-to rest on its own. Skills return a ``SkillResult`` whose truth value says whether the
-skill's effect holds afterwards, judged from the simulator's true poses.
+is held by the gripper (``knoxel.sim.gripper``: a constraint that exists only while both
+finger pads touch it) and moves only through the physics; a pick aimed beside the object
+closes on nothing and holds nothing. After release it comes to rest on its own. Skills
+return a ``SkillResult`` whose ``outcome`` (``SkillOutcome``) says how it ended and whose
+truth value whether the skill's effect holds afterwards, judged from the simulator's true poses.
 """
 
 from __future__ import annotations
@@ -20,12 +22,15 @@ from typing import Callable, Sequence
 import numpy as np
 from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner would precede the CLI's one-line errors
 
-from knoxel.sim.arm import FINGER_OPEN, HOME, IK_JOINTS, TUCK, Arm, _Held, _Settle
+from knoxel.sim import primitives
+from knoxel.sim.arm import FINGER_OPEN, HOME, PANDA_ARM_JOINTS, TCP_LINK, TUCK, Arm, _Settle
 from knoxel.sim.grasp import HAND_BOTTOM_ABOVE_TCP, Obstacle, choose_hand_yaw
+from knoxel.sim.gripper import FINGER_JOINTS, FINGER_LINKS, Gripper, Held, joints_by_name
+from knoxel.sim.outcome import SkillOutcome
 from knoxel.sim.base import BaseMotion, BasePose, _turn_xy, _wrap
 from knoxel.sim.world import GROUP_OBJECT, GROUP_ROBOT, World
 
-__all__ = ["Robot", "SkillResult", "BasePose"]
+__all__ = ["Robot", "SkillResult", "SkillOutcome", "BasePose"]
 
 # the yaw turn (rad) that maps an upright shape's footprint onto itself; a cylinder has any
 SYMMETRY = {"cube": math.pi / 2, "prism": 2 * math.pi / 3}
@@ -46,6 +51,7 @@ class SkillResult:
     t_rest: float | None = None
     dropped: bool = False
     note: str = ""
+    outcome: SkillOutcome = SkillOutcome.DONE
 
     def __bool__(self) -> bool:
         return self.ok
@@ -65,7 +71,8 @@ class Robot(Arm, BaseMotion):
     above the desk (the horizontal transfer at carry height), and the object falls through
     the physics; the result then has ``dropped=True`` and, normally, ``ok=False``.
     A skill that cannot apply (not holding the object, pallet full, ...) returns ``ok=False``
-    with a ``note`` and moves nothing.
+    with a ``note`` and moves nothing. ``settle`` (s) on a ``place_*`` skill: wait this long
+    after the put-down instead of until the object's true speed is low (the learning robot).
     """
 
     def __init__(self, world: World, desk: str, jitter: float | None = None):
@@ -83,7 +90,12 @@ class Robot(Arm, BaseMotion):
         self.arm = p.loadURDF("franka_panda/panda.urdf", [0, 0, pr.arm_mount_height], useFixedBase=True,
                               flags=p.URDF_ENABLE_CACHED_GRAPHICS_SHAPES, physicsClientId=cid)
         self.n_links = p.getNumJoints(self.arm, physicsClientId=cid)
-        mask = GROUP_OBJECT if pr.robot_hits_objects else 0
+        joints, links = joints_by_name(self.arm, cid)
+        self.arm_joints = [joints[n] for n in PANDA_ARM_JOINTS]
+        self.ik_joints = self.arm_joints + [joints[n] for n in FINGER_JOINTS]
+        self.tcp_link = links[TCP_LINK]
+        self.gripper = Gripper(self.arm, cid, (links[FINGER_LINKS[0]], links[FINGER_LINKS[1]]), self.tcp_link,
+                               lambda: {i: o.body for i, o in world.objects.items()}, pr.pad_touch, pr.grasp_force)
         p.setCollisionFilterGroupMask(self.base_body, -1, GROUP_ROBOT, 0, physicsClientId=cid)
         # the links that may touch an object (``knoxel.sim.rest`` keeps them clear of resting ones)
         shaped = [link for link in range(self.n_links) if p.getCollisionShapeData(self.arm, link, physicsClientId=cid)]
@@ -92,17 +104,18 @@ class Robot(Arm, BaseMotion):
         self.travel = 0.0  # bound on the path of any point of the hand and its load so far (m)
         for link in range(-1, self.n_links):
             # the upper arm stays high above the desks; only the wrist, hand and fingers may touch objects
-            p.setCollisionFilterGroupMask(self.arm, link, GROUP_ROBOT, mask if link >= 6 else 0, physicsClientId=cid)
+            p.setCollisionFilterGroupMask(self.arm, link, GROUP_ROBOT, GROUP_OBJECT if link >= 6 else 0, physicsClientId=cid)
             p.changeDynamics(self.arm, link, lateralFriction=pr.friction, physicsClientId=cid)
-        info = [p.getJointInfo(self.arm, j, physicsClientId=cid) for j in IK_JOINTS]
+        info = [p.getJointInfo(self.arm, j, physicsClientId=cid) for j in self.ik_joints]
         self._lower = [i[8] for i in info]
         self._upper = [i[9] for i in info]
         self._ranges = [u - lo for u, lo in zip(self._upper, self._lower)]
         self.q = np.array(HOME, dtype=float)
         self.finger = FINGER_OPEN
-        self.held: _Held | None = None
+        self._fingers = (FINGER_OPEN, FINGER_OPEN)  # the joint targets last applied to both fingers
         self._grasp_offset: np.ndarray | None = None  # TCP - believed object centre, for a perceived grasp
         self._watch: list[_Settle] = []
+        self.aim_offset: np.ndarray | None = None  # an injected fault: the next pick aims this far (xy, m) off
         self.desk = desk
         self.base = self.park_pose(desk)
         self._hand_yaw = self.base.yaw
@@ -111,8 +124,13 @@ class Robot(Arm, BaseMotion):
         world.robot = self
 
     @property
+    def held(self) -> Held | None:
+        return self.gripper.held
+
+    @property
     def holding(self) -> str | None:
-        return self.held.obj if self.held else None
+        """What the gripper holds, from its pads' contacts."""
+        return self.gripper.holding
 
     def drive_to(self, desk: str) -> SkillResult:
         """Drive to ``desk`` and wait at its park pose (arm home, or still holding)."""
@@ -142,10 +160,10 @@ class Robot(Arm, BaseMotion):
         w, pr = self.world, self.params
         t0 = w.time
         if self.held:
-            return SkillResult(False, "pick", obj, t_start=t0, t_end=t0, note=f"already holding {self.held.obj}")
+            return self._fail("pick", obj, None, f"already holding {self.held.obj}")
         o = w.objects[obj]
         if o.spec.shape == "pallet":
-            return SkillResult(False, "pick", obj, t_start=t0, t_end=t0, note="the robot does not carry pallets")
+            return self._fail("pick", obj, None, "the robot does not carry pallets")
         if isinstance(then, str):
             then = w.pose(then).xy if then in w.objects else None
         believed = at is not None
@@ -166,16 +184,19 @@ class Robot(Arm, BaseMotion):
         top = clear_top if clear_top is not None else self._clear_top(desk, exclude=obj)
         z_carry = max(top + pr.clearance + o.half_height, c[2] + pr.lift_min)
         above = np.array([c[0], c[1], z_carry + grasp_dz])
-        self._robot_collides_with(obj, False)
-        self._hand_line(above, pr.approach_speed, finger=min(FINGER_OPEN, width / 2 + pr.finger_play))
-        self._hand_line([c[0], c[1], c[2] + grasp_dz], pr.approach_speed * pr.grasp_descent_factor)
-        self._hand_line(self.tcp(), pr.approach_speed, finger=width / 2 - pr.finger_squeeze)  # close the gripper
+        at = np.array([c[0], c[1], c[2] + grasp_dz])
+        if self.aim_offset is not None:  # an injected fault: this pick is aimed beside where the robot meant
+            at[:2] += self.aim_offset
+            above[:2] += self.aim_offset
+            self.aim_offset = None
+        held = primitives.pick(self, primitives.GraspPose(at, above, min(FINGER_OPEN, width / 2 + pr.finger_play), width))
         t_grasp = w.time
-        self._attach(obj, width)
-        self._grasp_offset = self.tcp() - c if believed else None
-        self._hand_line(above, pr.carry_speed)
-        ok = self.held is not None and w.pose(obj).z > c[2] + pr.lift_min / 4
-        return SkillResult(bool(ok), "pick", obj, t_start=t0, t_end=w.time, t_grasp=t_grasp)
+        self._grasp_offset = self.tcp() - c if believed and held is not None else None
+        ok = held == obj and w.pose(obj).z > c[2] + pr.lift_min / 4
+        outcome = SkillOutcome.MISSED if held is None else (SkillOutcome.DONE if ok else SkillOutcome.EFFECT_NOT_HELD)
+        note = {SkillOutcome.MISSED: "the fingers closed on nothing to hold",
+                SkillOutcome.EFFECT_NOT_HELD: f"holding {held}, not {obj} lifted"}.get(outcome, "")
+        return SkillResult(bool(ok), "pick", obj, outcome=outcome, t_start=t0, t_end=w.time, t_grasp=t_grasp, note=note)
 
     def _centre(self, obj: str) -> np.ndarray:
         ps = self.world.pose(obj)
@@ -186,7 +207,8 @@ class Robot(Arm, BaseMotion):
         return self._grasp_offset if self._grasp_offset is not None else self.tcp() - self._centre(obj)
 
     def place_on(self, obj: str, target: str, drop_at_fraction: float | None = None,
-                 support: tuple[Sequence[float], float] | None = None, clear_top: float | None = None) -> SkillResult:
+                 support: tuple[Sequence[float], float] | None = None, clear_top: float | None = None,
+                 settle: float | None = None) -> SkillResult:
         """Put the held ``obj`` down on top of ``target``, centred on it.
 
         ``support``: (world xy, top z) of the target as perceived; else the simulator's truth."""
@@ -203,10 +225,11 @@ class Robot(Arm, BaseMotion):
             goal_xy = w.face_centre(target) - own + self._jitter()
             goal_z = w.top_of(target) + w.objects[obj].half_height
         return self._place("place_on", obj, target, goal_xy, goal_z, lambda: w.is_on(obj, target), drop_at_fraction,
-                           clear_top)
+                           clear_top, settle=settle)
 
     def place_in(self, obj: str, pallet: str, drop_at_fraction: float | None = None,
-                 slot: tuple[Sequence[float], float] | None = None, clear_top: float | None = None) -> SkillResult:
+                 slot: tuple[Sequence[float], float] | None = None, clear_top: float | None = None,
+                 settle: float | None = None) -> SkillResult:
         """Put the held ``obj`` into a free slot of ``pallet``, turned in the hand to the pallet's axes.
 
         ``slot``: (world xy, floor z) of a slot the robot perceives free; else the simulator's truth."""
@@ -225,17 +248,17 @@ class Robot(Arm, BaseMotion):
         # gives no yaw: the learning robot's slots lie in the desk's axes, as do its pallets)
         axes = w.pose(pallet).yaw if slot is None else 0.0
         return self._place("place_in", obj, pallet, xy + self._jitter(), goal_z, lambda: w.is_in(obj, pallet),
-                           drop_at_fraction, clear_top, square_to=axes)
+                           drop_at_fraction, clear_top, square_to=axes, settle=settle)
 
     def place_at(self, obj: str, desk: str, xy: Sequence[float], drop_at_fraction: float | None = None,
-                 clear_top: float | None = None) -> SkillResult:
+                 clear_top: float | None = None, settle: float | None = None) -> SkillResult:
         """Put the held ``obj`` down on ``desk`` at desk-relative ``xy``."""
         w = self.world
         d = w.desks[desk]
         goal_xy = np.array([d.xy[0] + xy[0], d.xy[1] + xy[1]]) + self._jitter()
         goal_z = w.desk_top + w.objects[obj].half_height
         return self._place("place_at", obj, desk, goal_xy, goal_z, lambda: w.is_at(obj, desk, xy), drop_at_fraction,
-                           clear_top)
+                           clear_top, settle=settle)
 
     def _jitter(self) -> np.ndarray:
         if self.jitter <= 0:
@@ -244,7 +267,7 @@ class Robot(Arm, BaseMotion):
 
     def _fail(self, action, obj, target, note) -> SkillResult:
         t = self.world.time
-        return SkillResult(False, action, obj, target, t_start=t, t_end=t, note=note)
+        return SkillResult(False, action, obj, target, t_start=t, t_end=t, note=note, outcome=SkillOutcome.NOT_STARTED)
 
     def _square_turn(self, obj: str, axes: float) -> float:
         """The hand turn (rad) that squares the held ``obj`` to ``axes`` (a yaw), modulo its symmetry.
@@ -259,7 +282,7 @@ class Robot(Arm, BaseMotion):
 
     def _place(self, action: str, obj: str, target: str, goal_xy, goal_z: float, holds: Callable[[], bool],
                drop_at_fraction: float | None, clear_top: float | None = None,
-               square_to: float | None = None) -> SkillResult:
+               square_to: float | None = None, settle: float | None = None) -> SkillResult:
         w, pr = self.world, self.params
         t0 = w.time
         if not self.held or self.held.obj != obj:
@@ -274,43 +297,52 @@ class Robot(Arm, BaseMotion):
         z_carry = carry_bottom + o.half_height
         turned = _turn_xy(offset, turn)  # the offset turns with the hand about the TCP
         above = np.array([goal_xy[0], goal_xy[1], z_carry]) + turned
-        dropped = False
 
         def maybe_drop(s: float) -> bool:
             return drop_at_fraction is not None and s >= drop_at_fraction
 
-        self._hand_line([self.tcp()[0], self.tcp()[1], above[2]], pr.carry_speed)  # to the carry height
-        if not self._hand_line(above, pr.carry_speed, on_progress=maybe_drop, turn=turn):
-            dropped = True
-        if not dropped:
-            offset = self._carried_offset(obj)
-            release = np.array([goal_xy[0], goal_xy[1], goal_z + pr.release_gap]) + offset
+        def release_at() -> np.ndarray:
             # Set down at carry speed: a slow descent (< 0.07 m/s) would read as rest to the
             # camera, and the key frame would catch the object still hovering.
-            self._hand_line(release, pr.carry_speed)
-            self._hold_still(pr.pause_before_release)
-        t_release = self._release()
-        self._watch = [_Settle(obj)]
-        self._hand_line(self.tcp(), pr.approach_speed, finger=min(FINGER_OPEN, self.finger + pr.grip_loosen))
+            return np.array([goal_xy[0], goal_xy[1], goal_z + pr.release_gap]) + self._carried_offset(obj)
+
+        self._hand_line([self.tcp()[0], self.tcp()[1], above[2]], pr.carry_speed)  # to the carry height
+        dropped, t_release = primitives.place(self, release_at, pr.pause_before_release, pr.grip_loosen,
+                                              stop=maybe_drop, turn=turn, above=above)
+        self._watch = [] if settle is not None else [_Settle(obj)]
         top = self.tcp()
         self._hand_line([top[0], top[1], max(top[2] + pr.retreat_rise, z_carry + pr.retreat_above_carry)],
                         pr.approach_speed)
         self._joint_move(TUCK)  # clear of the object before it collides with the hand again
-        self._robot_collides_with(obj, True)
+        t_rest = self._wait_rest(settle)
+        ok = holds()
+        outcome = SkillOutcome.DROPPED if dropped else (SkillOutcome.DONE if ok else SkillOutcome.EFFECT_NOT_HELD)
+        note = {SkillOutcome.DROPPED: "dropped mid-carry", SkillOutcome.EFFECT_NOT_HELD: "effect does not hold"}.get(
+            outcome, "")
+        return SkillResult(bool(ok), action, obj, target, outcome=outcome, t_start=t0, t_end=w.time, t_release=t_release,
+                           t_rest=t_rest, dropped=dropped, note=note)
+
+    def _wait_rest(self, settle: float | None) -> float:
+        """Wait for the released object to rest; the time it came to rest.
+
+        ``settle`` (s): the learning robot's wait, a fixed time (it reads no speed from the
+        simulator). None: the demonstrator's, judged by the object's true speed (it is the
+        teacher, and its key frames need the true moment of rest)."""
+        w, pr = self.world, self.params
+        if settle is not None:
+            t_rest = w.time
+            self._hold_still(settle)
+            return t_rest
         t_end = w.time + pr.max_settle
-        need = pr.rest_confirm
         while w.time < t_end:
             s = self._watch[0].since
-            if s is not None and w.time - s >= need:
+            if s is not None and w.time - s >= pr.rest_confirm:
                 break
             self._hold_still(1.0 / pr.physics_hz)
         t_rest = self._watch[0].since if self._watch[0].since is not None else w.time
         self._watch = []
         self._hold_still(max(0.0, pr.rest_time - (w.time - t_rest)))
-        ok = holds()
-        note = "dropped mid-carry" if dropped else ("" if ok else "effect does not hold")
-        return SkillResult(bool(ok), action, obj, target, t_start=t0, t_end=w.time, t_release=t_release,
-                           t_rest=t_rest, dropped=dropped, note=note)
+        return t_rest
 
     def _neighbours(self, desk: str, exclude: str | None) -> list[Obstacle]:
         """What stands on ``desk`` by the simulator's truth (the demonstrator's view)."""

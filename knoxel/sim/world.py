@@ -272,7 +272,7 @@ class World:
                                  baseInertialFramePosition=com, physicsClientId=cid)
         p.changeDynamics(body, -1, lateralFriction=pr.friction, spinningFriction=0.001, rollingFriction=0.0001,
                          restitution=0.0, linearDamping=0.04, angularDamping=0.04, physicsClientId=cid)
-        mask = GROUP_STATIC | GROUP_OBJECT | (GROUP_ROBOT if pr.robot_hits_objects else 0)
+        mask = GROUP_STATIC | GROUP_OBJECT | GROUP_ROBOT
         p.setCollisionFilterGroupMask(body, -1, GROUP_OBJECT, mask, physicsClientId=cid)
         if spec.shape == "prism":
             p.changeDynamics(body, -1, collisionMargin=0.0005, physicsClientId=cid)
