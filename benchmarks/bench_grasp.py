@@ -11,7 +11,7 @@ pads' contacts, ``knoxel.sim.gripper``) and the simulator's true pose shows it l
 ``SimParams.lift_min`` or more: this is evaluation, so the lift is judged by the truth.
 
 Targets (issue 19): at most 1 cm off, at least 99 % succeed; the curve falls to 0 where the
-object lies outside the closing fingers. ``--json`` prints
+object lies outside the closing fingers (from ``FAR`` = 5 cm on, in any direction). ``--json`` prints
 ``{"offsets_m": [...], "success_rate": [...], "trials": N}`` (success over all shapes).
 """
 
@@ -35,6 +35,9 @@ from benchmarks._table import print_table  # noqa: E402
 SHAPES = ("cube", "cylinder", "prism")
 SIZE = 0.05  # m: the paper's objects
 TARGET_NEAR, NEAR = 0.99, 0.01  # at most 1 cm off, at least 99 % succeed
+# beyond this the object lies outside the closing fingers in every direction: its 2.5 cm half
+# width plus the 1.5 cm finger play (SimParams.finger_play) and a pad's 1 cm half width
+FAR = 0.05
 
 
 def shape_trials(shape: str, offsets: list[float], trials: int, seed: int) -> list[int]:
@@ -75,6 +78,25 @@ def run(trials: int, offsets: list[float], seed: int, jobs: int = 1) -> dict:
                 per_shape={s: [n / trials for n in per[s]] for s in SHAPES}, seconds=time.perf_counter() - t0)
 
 
+HEADERS = ["aim offset", *SHAPES, "all shapes", "target", "met"]
+
+
+def rows(r: dict) -> list[list[str]]:
+    """The table: success per shape and over all shapes at each offset, beside the targets."""
+    out = []
+    for i, off in enumerate(r["offsets_m"]):
+        rate = r["success_rate"][i]
+        if off <= NEAR + 1e-9:
+            target, met = f">= {TARGET_NEAR:.0%}", "yes" if rate >= TARGET_NEAR else "NO"
+        elif off >= FAR - 1e-9:
+            target, met = "0 % (outside the fingers)", "yes" if rate == 0 else "NO"
+        else:
+            target, met = "falls", "-"
+        out.append([f"{off * 100:.0f} cm", *(f"{r['per_shape'][s][i]:.0%}" for s in SHAPES),
+                    f"{r['success_rate'][i]:.1%}", target, met])
+    return out
+
+
 def curve(offsets: list[float], rates: list[float], width: int = 40) -> str:
     """An ASCII bar per offset."""
     return "\n".join(f"{o * 100:4.0f} cm |{'#' * round(r * width):<{width}}| {r * 100:5.1f} %"
@@ -95,13 +117,7 @@ def main(argv=None) -> None:
         print(json.dumps({k: r[k] for k in ("offsets_m", "success_rate", "trials")}))
         return
     print(f"grasp: {args.trials} picks per shape and offset, random aim directions, {r['seconds']:.0f} s\n")
-    rows = []
-    for i, off in enumerate(offsets):
-        target = f">= {TARGET_NEAR:.0%}" if off <= NEAR + 1e-9 else "falls to 0 outside the fingers"
-        met = ("yes" if r["success_rate"][i] >= TARGET_NEAR else "NO") if off <= NEAR + 1e-9 else "-"
-        rows.append([f"{off * 100:.0f} cm", *(f"{r['per_shape'][s][i]:.0%}" for s in SHAPES),
-                     f"{r['success_rate'][i]:.1%}", target, met])
-    print_table(["aim offset", *SHAPES, "all shapes", "target", "met"], rows)
+    print_table(HEADERS, rows(r))
     print("\n" + curve(offsets, r["success_rate"]))
 
 

@@ -21,6 +21,8 @@
 * Manipulation over many seeds (``bench_manipulation.py``): towers, pallets, the paper's
   scenarios, steps achieved by the simulator's truth and ``demo_steps``' agreement with it,
   printed as a second table (``--manipulation-seeds``, default 50; ``--manipulation-jobs``).
+* The grasp (``bench_grasp.py``): picks of a cube, a cylinder and a prism aimed 0-6 cm off, the
+  success rate per offset beside its targets (``--grasp-trials``, default 20; ``0`` leaves it out).
 * The concept families: ``--family-count`` (default 100) generated scenarios end to end, the
   pass rate per family and the cause of each failure (``bench_families.py``; ``0`` leaves it out).
 
@@ -43,7 +45,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks import (  # noqa: E402
-    bench_families, bench_manipulation, bench_planners, bench_projection_search, bench_simulation, bench_warm,
+    bench_families, bench_grasp, bench_manipulation, bench_planners, bench_projection_search, bench_simulation,
+    bench_warm,
 )
 from benchmarks._table import print_table  # noqa: E402
 
@@ -204,6 +207,7 @@ def main(argv=None) -> None:
     ap.add_argument("--skip-runs", action="store_true", help="leave out the `knoxel run` timings")
     ap.add_argument("--manipulation-seeds", type=int, default=50, help="seeds per manipulation case (0: leave out)")
     ap.add_argument("--manipulation-jobs", type=int, default=1, help="worker processes for the manipulation cases")
+    ap.add_argument("--grasp-trials", type=int, default=20, help="picks per shape and aim offset (0: leave out)")
     ap.add_argument("--family-count", type=int, default=100,
                     help="generated scenarios for the family benchmark (0: leave it out)")
     args = ap.parse_args(argv)
@@ -237,6 +241,14 @@ def main(argv=None) -> None:
         results = bench_manipulation.run(args.manipulation_seeds, jobs=args.manipulation_jobs)
         print(f"\nmanipulation, {args.manipulation_seeds} seeds per case:\n")
         print_table(bench_manipulation.HEADERS, bench_manipulation.rows(results))
+    if args.grasp_trials > 0:
+        print("  grasp ...", file=sys.stderr, flush=True)
+        offsets = [c / 100 for c in range(7)]
+        grasp = bench_grasp.run(args.grasp_trials, offsets, 0, jobs=args.manipulation_jobs)
+        print(f"\ngrasp, {args.grasp_trials} picks per shape and aim offset (random directions), "
+              f"{grasp['seconds']:.0f} s:\n")
+        print_table(bench_grasp.HEADERS, bench_grasp.rows(grasp))
+        print("\n" + bench_grasp.curve(offsets, grasp["success_rate"]))
     if args.family_count > 0:
         print("  concept families ...", file=sys.stderr, flush=True)
         root = args.data_root or Path(tempfile.mkdtemp(prefix="knoxel-bench-"))

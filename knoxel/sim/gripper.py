@@ -40,7 +40,8 @@ class Gripper:
 
     ``objects`` maps object ids to their pybullet bodies (what the pads may touch);
     ``tcp_link`` is the link the grasp constraint ties the object to; ``touch`` (m) the
-    largest pad-object distance that counts as touching; ``max_force`` (N) the constraint's
+    largest pad-object distance that counts as still touching while holding (a closing finger
+    stops at real contact, distance 0); ``max_force`` (N) the constraint's
     strength (pulled harder, it slips, the pads lose touch and it breaks).
     """
 
@@ -50,6 +51,7 @@ class Gripper:
         self.links, self.tcp_link = finger_links, tcp_link
         self.objects, self.touch, self.max_force = objects, touch, max_force
         self.stops: list[float | None] = [None, None]  # where each finger stopped at a touch (joint value)
+        self.on: list[str | None] = [None, None]  # what each finger stopped on in the last close
         self.closing = False
         self.held: Held | None = None
         self.lost: str | None = None  # the object the grasp last let go of by itself
@@ -62,6 +64,16 @@ class Gripper:
         return {i for i, b in self.objects().items()
                 if p.getClosestPoints(self.body, b, d, linkIndexA=link, physicsClientId=self.cid)}
 
+    def penetration(self, finger: int) -> tuple[str, float] | None:
+        """The object finger ``finger`` is in contact with and how deep (m, >= 0); None if none."""
+        link = self.links[finger]
+        hits = [(-q[8], i) for i, b in self.objects().items()
+                for q in p.getClosestPoints(self.body, b, 0.0, linkIndexA=link, physicsClientId=self.cid)]
+        if not hits:
+            return None
+        depth, obj = max(hits)
+        return obj, max(0.0, depth)
+
     def pad_touches(self, finger: int, obj: str) -> bool:
         b = self.objects()[obj]
         return bool(p.getClosestPoints(self.body, b, self.touch, linkIndexA=self.links[finger],
@@ -73,7 +85,7 @@ class Gripper:
         return tuple(opening if s is None else max(opening, s) for s in self.stops)  # type: ignore[return-value]
 
     def start_closing(self) -> None:
-        self.stops, self.closing = [None, None], True
+        self.stops, self.on, self.closing = [None, None], [None, None], True
 
     def open(self) -> None:
         """Let go (if holding) and stop closing; each finger stays where it stopped until the
@@ -85,8 +97,11 @@ class Gripper:
         """After a physics step: a closing finger that now touches stops; a grasp whose pad lost touch breaks."""
         if self.closing:
             for k in (0, 1):
-                if self.stops[k] is None and self.touched(k, within=0.0):
-                    self.stops[k] = opening
+                if self.stops[k] is None:
+                    hit = self.penetration(k)
+                    if hit is not None:  # stop at the surface: a finger driven in would push the object away
+                        self.on[k], depth = hit
+                        self.stops[k] = opening + depth
         elif self.held is None:
             # a finger opened past where it stopped follows the command again
             self.stops = [None if s is None or opening >= s else s for s in self.stops]
@@ -97,10 +112,10 @@ class Gripper:
     def grasp(self, width: float) -> str | None:
         """At the end of a close: tie the object both pads touch to the hand; None if there is none."""
         self.closing = False
-        both = self.touched(0) & self.touched(1)
-        if not both:
+        # both fingers must have stopped on the same object by contact while closing (not merely be near it)
+        obj = self.on[0]
+        if obj is None or self.on[1] != obj or not all(self.pad_touches(k, obj) for k in (0, 1)):
             return None
-        obj = sorted(both)[0]
         cid, body = self.cid, self.objects()[obj]
         ls = p.getLinkState(self.body, self.tcp_link, computeForwardKinematics=True, physicsClientId=cid)
         cpos, corn = p.getBasePositionAndOrientation(body, physicsClientId=cid)

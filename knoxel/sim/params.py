@@ -60,8 +60,11 @@ class SimParams(BaseModel):
     grasp_descent_factor: float = Field(0.5, gt=0, le=1, description="hand speed of the final grasp descent over approach_speed")
     hand_margin: float = Field(0.01, ge=0, description="least gap kept between the hand and a neighbour taller than its underside at a grasp; closer, a cube or cylinder is gripped turned a quarter when that leaves more room (m)")
     finger_play: float = Field(0.015, ge=0, description="extra opening of each finger over the object's half width on approach (m)")
-    pad_touch: float = Field(0.001, gt=0, description="a finger pad within this distance of an object touches it (the "
-                             "gripper's tactile threshold: a grasp holds only while both pads touch) (m)")
+    # 5 mm: a held object lags the kinematically moved hand through the constraint's error
+    # correction, 1.6 mm at 0.2 m/s (measured; more where the base turns the hand faster); an
+    # object slipping out moves centimetres. A closing finger stops at real contact (distance 0).
+    pad_touch: float = Field(0.005, gt=0, description="a held object's pad still touches it within this distance: "
+                             "the grasp holds only while both pads do (m)")
     grasp_force: float = Field(60.0, gt=0, description="strongest force the grasp holds before it slips, its pads lose "
                                "touch and it breaks (N)")
     lift_min: float = Field(0.08, gt=0, description="least height a picked object is lifted by (m)")

@@ -178,3 +178,24 @@ def test_experiment2_injected_fault_is_seen_and_replanned(exp2):
         assert all(world.objects[o].spec.shape == "cube" for o in contents["bright_pallet_a"])
         assert all(world.objects[o].spec.shape == "cylinder" for o in contents["dark_pallet_b"])
         assert all(world.is_in(o, p) for p, objs in contents.items() for o in objs)  # at rest, in place
+
+
+def test_experiment1_pick_aimed_5_cm_off_misses_and_the_robot_recovers(exp1):
+    """The first pick is aimed 5 cm beside the perceived prism (``fault_aim_offset``): the fingers
+    close on nothing for real, the robot feels it holds nothing, looks again, replans with the
+    real planner and still reaches the goal (judged here by the simulator's truth)."""
+    with build_reproduction(exp1) as world:
+        replan = RealReplanner(exp1, EXP1_CONCEPTS)
+        z0 = world.pose("green_prism_r").z
+        result = execute_plan(Body(world, world.robot), plan_table(EXP1_PLAN), replan,
+                              ExecParams(fault_aim_offset=0.05), exp1.vision.sigma, exp1.seed, exp1.vision.fps)
+        log = result.log
+        _check_log(log, world)
+        missed = log[(log.attempt == 0) & (log.action == "pick")].iloc[0]
+        assert not missed.observed and "fault injected: pick aimed" in missed.note
+        assert "skill missed" in missed.note and "not holding green_prism_r" in missed.note
+        assert json.loads(missed.poses)["green_prism_r"][2] < z0 + 0.01  # seen where it stood: not lifted
+        assert 1 <= result.replans <= ExecParams().max_replans and len(replan.calls) == result.replans
+        assert log[log.attempt == result.replans].observed.all()
+        assert result.completed and result.failure == ""
+        assert world.is_on("yellow_prism_r", "green_prism_r") and world.is_on("red_prism_r", "yellow_prism_r")
