@@ -27,11 +27,11 @@ class GraspPose:
     width: float
 
 
-def pick(robot, pose: GraspPose) -> str | None:
+def pick(robot, pose: GraspPose) -> tuple[str | None, np.ndarray]:
     """Approach from above, descend, close until both pads touch (or the fingers shut), lift.
 
-    Returns the object the gripper holds afterwards (from its pads), None for a miss; the
-    fingers open again after a miss, so the hand lifts empty."""
+    Returns the object the gripper holds afterwards (from its pads; None for a miss: the
+    fingers open again, so the hand lifts empty) and the TCP where the fingers closed."""
     pr = robot.params
     # open at least as wide as a finger still stands from the last grasp, so that none is left
     # behind (it would jump inward when the close starts)
@@ -41,12 +41,13 @@ def pick(robot, pose: GraspPose) -> str | None:
     robot.gripper.start_closing()
     # close fully: each finger stops where it touches, so an object off-centre is still met by both
     robot._hand_line(robot.tcp(), pr.approach_speed, finger=0.0)
+    closed_at = robot.tcp()
     held = robot._attach(pose.width)
     if held is None:
         robot.gripper.open()
         robot._hand_line(robot.tcp(), pr.approach_speed, finger=min(FINGER_OPEN, opening))
     robot._hand_line(pose.above, pr.carry_speed)
-    return robot.holding
+    return robot.holding, closed_at
 
 
 def place(robot, release_at: Callable[[], np.ndarray], pause: float, loosen: float, stop: Callable[[float], bool] | None = None,

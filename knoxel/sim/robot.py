@@ -193,9 +193,10 @@ class Robot(Arm, BaseMotion):
             at[:2] += self.aim_offset
             above[:2] += self.aim_offset
             self.aim_offset = None
-        held = primitives.pick(self, primitives.GraspPose(at, above, min(FINGER_OPEN, width / 2 + pr.finger_play), width))
+        held, closed_at = primitives.pick(self, primitives.GraspPose(at, above, min(FINGER_OPEN, width / 2 + pr.finger_play),
+                                                                     width))
         t_grasp = w.time
-        self._grasp_offset = self.tcp() - c if believed and held is not None else None
+        self._grasp_offset = closed_at - c if believed and held is not None else None
         ok = held == obj and w.pose(obj).z > c[2] + pr.lift_min / 4
         outcome = SkillOutcome.MISSED if held is None else (SkillOutcome.DONE if ok else SkillOutcome.EFFECT_NOT_HELD)
         note = {SkillOutcome.MISSED: "the fingers closed on nothing to hold",
