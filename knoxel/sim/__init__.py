@@ -4,7 +4,9 @@ Pure library code: no orchestration and no file paths.
 
 - ``World`` (world.py): one pybullet DIRECT client with desks and objects; relations on true poses.
 - ``Robot`` (robot.py): Panda arm on a mobile base; skills ``drive_to``, ``pick``, ``place_on``,
-  ``place_in``, ``place_at`` returning ``SkillResult``.
+  ``place_in``, ``place_at`` returning ``SkillResult`` (its ``SkillOutcome``: outcome.py), built
+  from a ``Gripper`` that holds only while both pads touch (gripper.py) and motion primitives
+  on poses (primitives.py).
 - ``simulate_demonstrations`` (demonstrate.py): the demonstrating robot; returns a ``SimRecord``.
 - ``Body`` (body.py): all the learning robot's executor gets of the world: camera, own state,
   skills aimed where it perceives things; no true pose.

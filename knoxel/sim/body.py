@@ -4,8 +4,11 @@ The executor (``knoxel.execution``) gets a ``Body``, never the ``World`` or the 
 its camera (``look``), its own state (desk, base position, what the gripper holds, the
 clock), the fixed furniture it was told about (desks, desk height, pallet wall), and its
 skills, each of which takes *where* to act from the caller, as the camera perceived it. A
-skill reports only what the robot itself knows: whether it could start, whether the grasp
-let go, and why not. Whether its effect holds is for the caller to see with the camera.
+skill reports only what the robot itself knows (an ``Act`` with a ``SkillOutcome``): whether it
+could start, whether the fingers closed on nothing (both pads must touch, ``knoxel.sim.gripper``),
+whether the grasp let go, and why. Whether its effect holds is for the caller to see with the
+camera; after a put-down the body waits a fixed time (``SimParams.blind_settle``), never reading
+the simulator's speeds.
 The physics world stays behind this interface, on the simulator's side.
 """
 

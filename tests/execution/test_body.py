@@ -136,3 +136,26 @@ def test_a_grasp_beside_a_tower_keeps_the_hand_clear_of_it(side):
         assert act.started and body.holding == "c"
         after = np.array(p.getBasePositionAndOrientation(top, physicsClientId=w.client)[0])
         assert np.linalg.norm(after - before) < 0.003, after - before
+
+
+def test_the_learning_robot_waits_a_fixed_time_not_on_the_true_speed(exp1, monkeypatch):
+    """Issue 19, point 3: a put-down through the Body never asks the simulator whether the object is
+    still (a tripwire on ``World.is_still``, what the demonstrator's wait reads), and it waits
+    ``SimParams.blind_settle`` after the hand is clear."""
+    with build_reproduction(exp1) as world:
+        body = Body(world, world.robot)
+        body.drive_to("desk2")
+        scene = perceive_scene(world, 0.0, seed=1, n_frames=2)
+        src = "yellow_prism_r"
+        top = targets.clear_top(scene, "desk2", body.desk_top, exclude=(src,))
+        assert body.pick(src, targets.centre(scene, src), top, targets.neighbours(scene, "desk2", (src,))).started
+
+        def tripwire(self, obj_id):  # pragma: no cover - called only when the test fails
+            raise AssertionError(f"the learning robot read the true speed of {obj_id}")
+        monkeypatch.setattr(World, "is_still", tripwire)
+        t0 = body.time
+        act = body.place_at(src, "desk2", [0.0, 0.15], top)
+        monkeypatch.undo()
+        assert act.started and not act.dropped and body.holding is None
+        assert body.time - t0 >= world.params.blind_settle
+        assert world.is_at(src, "desk2", [0.0, 0.15])  # judged by the truth here: it landed
