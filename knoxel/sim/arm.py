@@ -34,6 +34,9 @@ FINGER_OPEN = 0.04  # the Panda's widest finger opening, each finger from the ce
 # axis (the Panda reaches 0.86 m, the hand and a load add 0.3 m): a joint or base turn moves
 # such a point by at most this times the angle.
 LEVER = 1.5
+# A hand line's IK step moves the hand at most ~1.2 cm (0.35 m/s at 30 Hz): a few hundredths of
+# a radian per joint. A solution this far (rad) from its seed lies on another branch of the arm.
+IK_JUMP = 0.3
 
 
 
@@ -140,13 +143,40 @@ class Arm:
         p.resetBasePositionAndOrientation(self.arm, [base.x, base.y, self.params.arm_mount_height], orn_b,
                                           physicsClientId=cid)
         self._set_arm(q_seed)
+        seed = np.asarray(q_seed, dtype=float)
+        q = self._ik_solve(pos, orn, seed, REST, tol)
+        if float(np.abs(q - seed).max()) > IK_JUMP:
+            # the null space pulled to REST onto another branch of the redundant arm: interpolating
+            # to it swings the hand centimetres off its line (a held object was flung out of the
+            # fingers); pull to the seed instead, which keeps the arm on its branch
+            self._set_arm(seed)
+            q = self._ik_solve(pos, orn, seed, list(seed) + list(REST[7:]), tol)
+        if float(np.abs(q - seed).max()) > IK_JUMP:
+            # the orientation asked for is out of the wrist's range from here: keep the hand's
+            # position on its line and let its orientation follow the seed's
+            self._set_arm(seed)
+            q = self._ik_solve(pos, None, seed, list(seed) + list(REST[7:]), tol)
+        # restore the commanded state (the caller applies q on the next step)
+        orn_s = p.getQuaternionFromEuler([0, 0, save_base.yaw])
+        p.resetBasePositionAndOrientation(self.arm, [save_base.x, save_base.y, self.params.arm_mount_height], orn_s,
+                                          physicsClientId=cid)
+        self._set_arm(self.q)
+        return q
+
+    def _ik_solve(self, pos, orn, seed, rest, tol: float) -> np.ndarray:
+        cid = self.cid
         target = np.asarray(pos, dtype=float)
         aim = target.copy()
-        q = np.asarray(q_seed, dtype=float)
+        q = seed
         for _ in range(4):
-            sol = p.calculateInverseKinematics(self.arm, self.tcp_link, aim.tolist(), orn, self._lower, self._upper,
-                                               self._ranges, REST, maxNumIterations=30, residualThreshold=1e-6,
-                                               physicsClientId=cid)
+            if orn is None:
+                sol = p.calculateInverseKinematics(self.arm, self.tcp_link, aim.tolist(), lowerLimits=self._lower,
+                                                   upperLimits=self._upper, jointRanges=self._ranges, restPoses=rest,
+                                                   maxNumIterations=30, residualThreshold=1e-6, physicsClientId=cid)
+            else:
+                sol = p.calculateInverseKinematics(self.arm, self.tcp_link, aim.tolist(), orn, self._lower, self._upper,
+                                                   self._ranges, rest, maxNumIterations=30, residualThreshold=1e-6,
+                                                   physicsClientId=cid)
             q = np.array(sol[:7])
             self._set_arm(q)
             err = target - np.array(p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True,
@@ -154,11 +184,6 @@ class Arm:
             if np.linalg.norm(err) < tol:
                 break
             aim = aim + err
-        # restore the commanded state (the caller applies q on the next step)
-        orn_s = p.getQuaternionFromEuler([0, 0, save_base.yaw])
-        p.resetBasePositionAndOrientation(self.arm, [save_base.x, save_base.y, self.params.arm_mount_height], orn_s,
-                                          physicsClientId=cid)
-        self._set_arm(self.q)
         return q
 
     def _set_arm(self, q) -> None:

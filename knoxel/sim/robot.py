@@ -185,6 +185,10 @@ class Robot(Arm, BaseMotion):
             neighbours = self._neighbours(desk, exclude=obj)
         self._hand_yaw = choose_hand_yaw(_wrap(yaw + k * math.pi / 2), abs(o.extent[0] - o.extent[1]) < 1e-3, c[:2],
                                          c[2] + grasp_dz + HAND_BOTTOM_ABOVE_TCP, neighbours, pr.hand_margin)
+        # the two fingers grip alike turned a half turn: keep the hand within a quarter turn of the
+        # base's heading. Turned further, the wrist ran into its joint limit, IK left the hand line
+        # for another arm branch and swung the hand 10 cm in a step, flinging the held object out
+        self._hand_yaw = self.base.yaw + (_wrap(self._hand_yaw - self.base.yaw) + math.pi / 2) % math.pi - math.pi / 2
         top = clear_top if clear_top is not None else self._clear_top(desk, exclude=obj)
         z_carry = max(top + pr.clearance + o.half_height, c[2] + pr.lift_min)
         above = np.array([c[0], c[1], z_carry + grasp_dz])
