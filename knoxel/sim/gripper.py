@@ -57,13 +57,6 @@ class Gripper:
         self.lost: str | None = None  # the object the grasp last let go of by itself
 
     # ------------------------------------------------------------------ what the pads feel
-    def touched(self, finger: int, within: float | None = None) -> set[str]:
-        """The objects finger ``finger`` (0 or 1) touches now."""
-        d = self.touch if within is None else within
-        link = self.links[finger]
-        return {i for i, b in self.objects().items()
-                if p.getClosestPoints(self.body, b, d, linkIndexA=link, physicsClientId=self.cid)}
-
     def penetration(self, finger: int) -> tuple[str, float] | None:
         """The object finger ``finger`` is in contact with and how deep (m, >= 0); None if none."""
         link = self.links[finger]
