@@ -66,6 +66,7 @@ def shape_trials(shape: str, offsets: list[float], trials: int, seed: int) -> li
                 p.resetBaseVelocity(o.body, [0, 0, 0], [0, 0, 0], physicsClientId=w.client)
                 w.rest.forget()  # put back from outside the physics, at rest on the desk
             wins.append(n)
+            print(f"  {shape} {off * 100:.0f} cm: {n}/{trials}", file=sys.stderr, flush=True)
         return wins
 
 

@@ -175,10 +175,6 @@ class Robot(Arm, BaseMotion):
         # hand yaw: the object's face direction nearest to the arm's heading (believed: square to the desk)
         yaw = 0.0 if believed else w.pose(obj).yaw
         k = round(_wrap(self.base.yaw - yaw) / (math.pi / 2))
-        if o.spec.shape == "prism":
-            # the pads close across the triangle's base face and its opposite edge (along its own y):
-            # across its x they meet the two slanted faces, whose wedge squeezes it out of the grip
-            k = 2 * round(_wrap(self.base.yaw - yaw) / math.pi)
         width = min(o.extent[0], o.extent[1])
         grasp_dz = max(0.0, o.half_height - pr.grasp_below_top)
         if neighbours is None:
