@@ -350,8 +350,8 @@ class _Executor:
                 notes.append(f"fault injected: grasp released at {drop:g} of the carry")
             aim = None
             if miss is not None and action in PICKS:
-                aim, miss = (miss, 0.0), None
-                notes.append(f"fault injected: pick aimed {aim[0]:+g} m along x beside the perceived object")
+                aim, miss = (0.0, miss), None
+                notes.append(f"fault injected: pick aimed {aim[1]:+g} m along y beside the perceived object")
             if action in ("place-on-desk", "place-at") and spot is None:
                 result = None
                 notes.append(f"no free spot on {args[1]} for {args[0]}")

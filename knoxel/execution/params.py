@@ -13,9 +13,11 @@ class ExecParams(BaseModel):
     ``place-*`` step after it) the grasp is released at ``fault_fraction`` of the carry, and
     the object falls through the physics (``Robot.place_*(drop_at_fraction=...)``).
     ``fault_aim_offset`` injects a real miss: the *first* plan's first pick is aimed that far
-    along world +x beside where the camera perceived the object (the robot still believes it
-    aimed there); 5 cm puts the object outside the closing fingers, so the gripper closes on
-    nothing, holds nothing, and the robot must see that and recover.
+    along world +y beside where the camera perceived the object (the robot still believes it
+    aimed there). At a desk side facing +-y the fingers close along x, so 5 cm puts the object
+    beside the pads: the gripper closes on nothing, holds nothing, and the robot must see that
+    and recover. (Along the fingers' axis the same offset lands a finger on the object and
+    knocks it over: a real outcome too, but one no replan can undo.)
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -27,7 +29,7 @@ class ExecParams(BaseModel):
         description="index of the first plan's step at which the carried object is dropped mid-carry (None: no fault)",
     )
     fault_aim_offset: float | None = Field(
-        None, description="for tests and demos: the first plan's first pick aims this far (m, along world +x) beside "
+        None, description="for tests and demos: the first plan's first pick aims this far (m, along world +y) beside "
         "the perceived object (None: no fault)",
     )
     fault_fraction: float = Field(0.5, ge=0.0, le=1.0, description="fraction of the carry above the desk at which it is dropped")

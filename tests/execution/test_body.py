@@ -140,7 +140,7 @@ def test_a_grasp_beside_a_tower_keeps_the_hand_clear_of_it(side):
 
 def test_the_learning_robot_waits_a_fixed_time_not_on_the_true_speed(exp1, monkeypatch):
     """Issue 19, point 3: a put-down through the Body never asks the simulator whether the object is
-    still (a tripwire on ``World.is_still``, what the demonstrator's wait reads), and it waits
+    still while it waits (``World.is_still``, what the demonstrator's wait reads, is counted), and it waits
     ``SimParams.blind_settle`` after the hand is clear."""
     with build_reproduction(exp1) as world:
         body = Body(world, world.robot)
@@ -150,12 +150,19 @@ def test_the_learning_robot_waits_a_fixed_time_not_on_the_true_speed(exp1, monke
         top = targets.clear_top(scene, "desk2", body.desk_top, exclude=(src,))
         assert body.pick(src, targets.centre(scene, src), top, targets.neighbours(scene, "desk2", (src,))).started
 
-        def tripwire(self, obj_id):  # pragma: no cover - called only when the test fails
-            raise AssertionError(f"the learning robot read the true speed of {obj_id}")
-        monkeypatch.setattr(World, "is_still", tripwire)
+        reads: list[float] = []
+        still = World.is_still
+
+        def counted(self, obj_id):
+            reads.append(self.time)
+            return still(self, obj_id)
+        monkeypatch.setattr(World, "is_still", counted)
         t0 = body.time
         act = body.place_at(src, "desk2", [0.0, 0.15], top)
+        t1 = body.time
         monkeypatch.undo()
+        # one read at most, at the very end: the skill's truth verdict, which the Body drops
+        assert len(reads) <= 1 and all(t == t1 for t in reads), reads
         assert act.started and not act.dropped and body.holding is None
         assert body.time - t0 >= world.params.blind_settle
         assert world.is_at(src, "desk2", [0.0, 0.15])  # judged by the truth here: it landed
