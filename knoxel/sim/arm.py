@@ -145,13 +145,18 @@ class Arm:
         self._set_arm(q_seed)
         seed = np.asarray(q_seed, dtype=float)
         q = self._ik_solve(pos, orn, seed, REST, tol)
-        if float(np.abs(q - seed).max()) > IK_JUMP:
+        # An empty hand may switch branch: held to the seed's branch, a hand that starts a line
+        # turned away from the yaw asked for (after a tuck or a drive) never gets it back (the
+        # position-only fallback keeps the seed's orientation all the way down), and closes
+        # tilted and turned on the object (a cube gripped 0.7 rad off its faces, across its
+        # edges, rolled 0.76 rad in the fingers and fell off the tower)
+        if self.gripper.held is not None and float(np.abs(q - seed).max()) > IK_JUMP:
             # the null space pulled to REST onto another branch of the redundant arm: interpolating
             # to it swings the hand centimetres off its line (a held object was flung out of the
             # fingers); pull to the seed instead, which keeps the arm on its branch
             self._set_arm(seed)
             q = self._ik_solve(pos, orn, seed, list(seed) + list(REST[7:]), tol)
-        if float(np.abs(q - seed).max()) > IK_JUMP:
+        if self.gripper.held is not None and float(np.abs(q - seed).max()) > IK_JUMP:
             # the orientation asked for is out of the wrist's range from here: keep the hand's
             # position on its line and let its orientation follow the seed's
             self._set_arm(seed)

@@ -179,6 +179,12 @@ class BaseMotion:
             xy = path[i] + (path[i + 1] - path[i]) * frac
             self._step(BasePose(float(xy[0]), float(xy[1]), start.yaw + dyaw * s), self.q, self.finger)
         self.base = goal
+        # the arm's joints stayed put, so the hand (and what it holds) turned with the base. Left
+        # at its old world yaw, the next hand line asked for a turn the held-hand IK refuses, went
+        # position-only and carried the object with the hand tilted (a prism fell on its side)
+        self._hand_yaw = _wrap(self._hand_yaw + dyaw)
+        if self._grasp_offset is not None:
+            self._grasp_offset = _turn_xy(self._grasp_offset, dyaw)
 
     def _go_stand(self, xy, then=None) -> None:
         """Reposition (around the current desk, or to another desk) to reach world ``xy``
