@@ -17,6 +17,12 @@ class ExecParams(BaseModel):
     calibration is off would. Relations between objects look right; a place of the desk (an
     ``at`` goal) is reached in the shifted frame, so the robot sees the goal holding where, by
     the simulator's truth, the object stands the offset away (a run the truth must fail).
+    ``fault_aim_offset`` injects a real miss: the *first* plan's first pick is aimed that far
+    along world +y beside where the camera perceived the object (the robot still believes it
+    aimed there). At a desk side facing +-y the fingers close along x, so 5 cm puts the object
+    beside the pads: the gripper closes on nothing, holds nothing, and the robot must see that
+    and recover. (Along the fingers' axis the same offset lands a finger on the object and
+    knocks it over: a real outcome too, but one no replan can undo.)
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -26,6 +32,10 @@ class ExecParams(BaseModel):
     fault_step: int | None = Field(
         None, ge=0,
         description="index of the first plan's step at which the carried object is dropped mid-carry (None: no fault)",
+    )
+    fault_aim_offset: float | None = Field(
+        None, description="for tests and demos: the first plan's first pick aims this far (m, along world +y) beside "
+        "the perceived object (None: no fault)",
     )
     fault_fraction: float = Field(0.5, ge=0.0, le=1.0, description="fraction of the carry above the desk at which it is dropped")
     fault_camera_offset: tuple[float, float, float] | None = Field(

@@ -4,7 +4,9 @@ Pure library code: no orchestration and no file paths.
 
 - ``World`` (world.py): one pybullet DIRECT client with desks and objects; relations on true poses.
 - ``Robot`` (robot.py): Panda arm on a mobile base; skills ``drive_to``, ``pick``, ``place_on``,
-  ``place_in``, ``place_at`` returning ``SkillResult``.
+  ``place_in``, ``place_at`` returning ``SkillResult`` (its ``SkillOutcome``: outcome.py), built
+  from a ``Gripper`` that holds only while both pads touch (gripper.py) and motion primitives
+  on poses (primitives.py).
 - ``simulate_demonstrations`` (demonstrate.py): the demonstrating robot; returns a ``SimRecord``.
 - ``Body`` (body.py): all the learning robot's executor gets of the world: camera, own state,
   skills aimed where it perceives things; no true pose.
@@ -26,7 +28,7 @@ if TYPE_CHECKING:
     from knoxel.sim.demonstrate import SimRecord, build_demo_world, run_step, simulate_demonstration, simulate_demonstrations
     from knoxel.sim.params import SimParams, derive_seed
     from knoxel.sim.reproduction import build_reproduction, perceive_scene, true_scene
-    from knoxel.sim.robot import Robot, SkillResult
+    from knoxel.sim.robot import Robot, SkillOutcome, SkillResult
     from knoxel.sim.world import Pose, SimObject, World
 
 __getattr__, __dir__, __all__ = lazy_exports(__name__, __file__)
