@@ -3,18 +3,17 @@
 Rendered headless with pybullet's TinyRenderer (``World.render_desk``). These are *replays
 for pictures*, not physics: a render-only world is built (the demonstration's layout with
 ``build_demo_world``, the reproduction's with ``build_reproduction``), then, frame by frame,
-every object is put where a recorded table says it was (``resetBasePositionAndOrientation``)
-and the desk cameras take a picture. Nothing is stepped between frames.
+every body is put where a recorded table says it was and the desk cameras take a picture.
+Nothing is stepped between frames.
 
-- ``demonstration_gif``: every k-th frame of the simulator's ``true_poses`` of one
-  demonstration (at most ``max_frames`` frames), its desk's camera.
-- ``reproduction_gif``: the scene before execution, one frame per executed plan step (the
-  robot's perceived positions after the step, the ``poses`` column of ``execution_log``),
-  and the final scene (``final_truth`` when given); every desk, side by side.
+- With the recorded body states (``body_states``, ``reproduction_states``: every object's and
+  the robot's pose and joints at the camera rate), the robot is replayed too, so a dropped
+  object or a knocked-over tower shows as it happened (``states_gif``).
+- Without them (data dirs written before they were recorded): ``demonstration_gif`` replays
+  the objects' ``true_poses`` and ``reproduction_gif`` the scene the robot perceived after each
+  plan step, the robot taken out of the world rather than left standing still while objects fly.
 
-The robot is not replayed (its joints are not recorded), so it is taken out of the
-render-only world rather than left standing still while objects fly (that also halves the
-render time). Both return the GIF as bytes (imageio, looping).
+Each returns the GIF as bytes (imageio, looping).
 """
 
 from __future__ import annotations
@@ -31,7 +30,8 @@ from PIL import Image, ImageDraw, ImageFont
 from knoxel.scenario import Scenario
 from knoxel.sim import SimParams, World, build_demo_world, build_reproduction
 
-GIF_WIDTH, GIF_HEIGHT = 240, 180  # per desk camera
+GIF_WIDTH, GIF_HEIGHT = 240, 180  # per desk camera, objects only
+STATES_WIDTH, STATES_HEIGHT = 480, 360  # per desk camera, with the robot: its links must be legible
 DEMO_FPS = 6.0
 MAX_FRAMES = 60
 STEP_SECONDS = 0.9   # how long one plan step stays on screen
@@ -138,6 +138,36 @@ def demonstration_gif(scenario: Scenario, demo: int, true_poses: pd.DataFrame, p
             t = float(g["time"].iloc[0])
             images.append(_caption(_render(world, [desk]), f"demonstration {demo}   t = {t:5.1f} s"))
     return encode_gif(images, 1.0 / fps)
+
+
+def states_gif(world: World, desks: list[str], states: pd.DataFrame, label: str, max_frames: int = MAX_FRAMES,
+               fps: float = DEMO_FPS) -> bytes:
+    """Every k-th recorded state (``schemas.BodyStates`` rows of one episode) replayed in ``world``
+    (built as the episode's was: the same bodies in the same order), the robot included."""
+    picked = frame_numbers(states["frame"], max_frames)
+    images = []
+    for f, g in states[states["frame"].isin(picked)].groupby("frame", sort=True):
+        world.set_body_states(g)
+        t = float(g["time"].iloc[0])
+        images.append(_caption(_render(world, desks), f"{label}   t = {t:5.1f} s"))
+    return encode_gif(images, 1.0 / fps)
+
+
+def demonstration_states_gif(scenario: Scenario, demo: int, body_states: pd.DataFrame,
+                             params: SimParams | None = None, max_frames: int = MAX_FRAMES) -> bytes:
+    """Demonstration ``demo`` replayed from its recorded body states, the robot included, its desk's camera."""
+    states = body_states[body_states["demo"] == demo]
+    if states.empty:
+        raise ValueError(f"body_states has no frames of demonstration {demo}")
+    with build_demo_world(scenario, demo, render_params(params, STATES_WIDTH, STATES_HEIGHT)) as world:
+        return states_gif(world, [scenario.demonstrations[demo].desk], states, f"demonstration {demo}", max_frames)
+
+
+def reproduction_states_gif(scenario: Scenario, states: pd.DataFrame, params: SimParams | None = None,
+                            max_frames: int = MAX_FRAMES) -> bytes:
+    """The reproduction replayed from its recorded body states, the robot included, every desk side by side."""
+    with build_reproduction(scenario, render_params(params, STATES_WIDTH, STATES_HEIGHT)) as world:
+        return states_gif(world, list(world.desks), states, "reproduction", max_frames)
 
 
 def _step_text(row) -> str:

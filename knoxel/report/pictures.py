@@ -64,7 +64,9 @@ def scenario_for(summary: RunSummary, part: str):
     if part == "demonstrations" and sim:
         d.update({k: sim[k] for k in ("desks", "demonstrations", "seed") if k in sim})
     if part == "reproduction" and exe:
-        d.update({k: exe[k] for k in ("desks", "seed", "vision") if k in exe})
+        d.update({k: exe[k] for k in ("desks", "seed") if k in exe})
+        if "scenario_vision" in exe:  # the manifest's "vision" is the camera's config section
+            d["vision"] = exe["scenario_vision"]
         if "reproduction" in exe:
             d["reproduction"] = dict(exe["reproduction"], expect=(base.get("reproduction") or {}).get("expect", {}))
     d.setdefault("name", summary.scenario if summary.scenario else "run")
@@ -83,7 +85,8 @@ def scenario_for(summary: RunSummary, part: str):
 def movies(summary: RunSummary) -> list[Movie]:
     """One Movie per demonstration and one of the reproduction; a Movie that cannot be made
     says why in ``missing``."""
-    from knoxel.figures.animation import demonstration_gif, reproduction_gif
+    from knoxel.figures.animation import (demonstration_gif, demonstration_states_gif, reproduction_gif,
+                                          reproduction_states_gif)
 
     out: list[Movie] = []
     poses = summary.load("true_poses")
@@ -92,6 +95,7 @@ def movies(summary: RunSummary) -> list[Movie]:
     else:
         scenario = scenario_for(summary, "demonstrations")
         params = _sim_params(_params(summary, "true_poses"))
+        states = summary.load("body_states")  # None in a data dir made before they were recorded
         demos = sorted(int(d) for d in poses["demo"].unique())
         for demo in demos:
             title = f"demonstration {demo}"
@@ -99,7 +103,9 @@ def movies(summary: RunSummary) -> list[Movie]:
                 out.append(Movie(title, None, "the scenario of this run cannot be rebuilt (file moved or changed?)"))
                 continue
             try:
-                out.append(Movie(title, demonstration_gif(scenario, demo, poses, params)))
+                gif = (demonstration_states_gif(scenario, demo, states, params) if states is not None
+                       else demonstration_gif(scenario, demo, poses, params))
+                out.append(Movie(title, gif))
             except Exception as e:  # noqa: BLE001 - a picture must never break the report
                 out.append(Movie(title, None, f"could not render: {type(e).__name__}: {e}"))
     log_df = summary.load("execution_log")
@@ -112,8 +118,10 @@ def movies(summary: RunSummary) -> list[Movie]:
             out.append(Movie(title, None, "the scenario of this run cannot be rebuilt (file moved or changed?)"))
         else:
             try:
-                gif = reproduction_gif(scenario, log_df, summary.load("final_truth"),
-                                       _sim_params(_params(summary, "execution_log")))
+                params = _sim_params(_params(summary, "execution_log"))
+                states = summary.load("reproduction_states")
+                gif = (reproduction_states_gif(scenario, states, params) if states is not None
+                       else reproduction_gif(scenario, log_df, summary.load("final_truth"), params))
                 out.append(Movie(title, gif))
             except Exception as e:  # noqa: BLE001
                 out.append(Movie(title, None, f"could not render: {type(e).__name__}: {e}"))

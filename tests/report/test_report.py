@@ -15,6 +15,7 @@ import subprocess
 from pathlib import Path
 from urllib.parse import unquote, urlparse
 
+import numpy as np
 import pytest
 from PIL import Image
 
@@ -184,6 +185,20 @@ def test_the_embedded_pictures_are_the_figures_and_moving_gifs(embedded):
         with Image.open(io.BytesIO(data)) as im:
             assert im.format == "GIF" and im.n_frames > 1
             assert im.n_frames <= 60
+            assert im.width >= 480  # per desk camera: large enough to see the robot's links
+
+
+def test_the_animations_show_the_robot(embedded):
+    # experiment 1 has no white object, and the floor, desks and objects are not white: white
+    # pixels are the Panda's links, replayed from the recorded body states
+    for data in [d for m, d in embedded if m == "image/gif"]:
+        with Image.open(io.BytesIO(data)) as im:
+            white = 0
+            for k in range(0, im.n_frames, max(1, im.n_frames // 6)):
+                im.seek(k)
+                rgb = np.asarray(im.convert("RGB"))
+                white = max(white, int((rgb.min(axis=2) > 215).sum()))
+            assert white > 500, white
 
 
 def test_headless_chromium_renders_the_report(report_file, tmp_path):
