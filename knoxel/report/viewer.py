@@ -125,9 +125,16 @@ def _log_images(rr, world, width: int, height: int) -> None:
         rr.log(f"cameras/{did}", rr.Image(np.asarray(rgb, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]))
 
 
+SPEED_STEP = 0.2  # s: speeds from positions this far apart (the key-frame stage's 5 fps), not the camera's noise
+
+
 def _log_speeds(rr, frames: pd.DataFrame) -> None:
     for oid, g in frames.sort_values("time").groupby("object_id"):
         t = g["time"].to_numpy(float)
+        if len(t) > 1:  # thinned: at 30 Hz a few mm of camera noise reads as 0.3 m/s
+            k = max(1, int(round(SPEED_STEP / max(float(np.median(np.diff(t))), 1e-9))))
+            g = g.iloc[::k]
+            t = g["time"].to_numpy(float)
         xyz = g[["x", "y", "z"]].to_numpy(float)
         if len(t) < 2:
             continue
