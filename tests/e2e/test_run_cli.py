@@ -53,8 +53,10 @@ def test_run_from_a_stage_takes_the_earlier_ones_from_the_store(first):
     states = {s["stage"]: s["state"] for s in rec["stages"]}
     assert all(states[s] == "Stored" for s in LEARNING), states
     assert states["execute"] == "Completed" and states["outcome"] == "Completed", states
-    assert all(rec["artifacts"][a] == v for a, v in before.items() if a not in ("execution_log", "final_scene",
-               "final_truth", "scene_before", "scene_after", "outcome")), "an earlier stage's version changed"
+    from knoxel.tasks import STAGES
+
+    rerun = {*STAGES["execute"].outputs, *STAGES["outcome"].outputs}
+    assert all(rec["artifacts"][a] == v for a, v in before.items() if a not in rerun), "an earlier stage's version changed"
     assert rec["artifacts"]["execution_log"] != before["execution_log"]
     assert "PASS by the judging rule" in r.stdout
 

@@ -170,7 +170,8 @@ def test_every_module_edit_reruns_exactly_the_stages_that_run_it(project_copy):
 TABLE = {
     # the domain is written from the problem's task (it declares only the types the problem has objects of)
     "knoxel/planning/problem.py": {"domain", "problem", "plan", "execute", "outcome"},
-    "knoxel/sim/camera.py": {"camera", "scene", "execute"},
+    # the measured camera's module set: the simulator records body states for it, the camera stage renders
+    "knoxel/sim/camera.py": {"simulate", "camera", "scene", "execute"},
     "knoxel/relations.py": {"knoxels", "projections", "clusters", "concepts", "domain", "problem", "plan", "execute",
                             "outcome"},
     # the camera stage rebuilds the demonstration's robot to render it
@@ -185,7 +186,7 @@ TABLE = {
     "knoxel/keyframes.py": {"keyframes"},
     "knoxel/planning/planners.py": {"plan", "execute"},
     # re-exported by a lazy package (PEP 562) and imported from it inside the stages' run functions
-    "knoxel/sim/reproduction.py": {"scene", "execute"},
+    "knoxel/sim/reproduction.py": {"simulate", "camera", "scene", "execute"},
     "knoxel/execution/executor.py": {"execute"},
     "knoxel/learn/words.py": {"concepts"},
     "knoxel/cli.py": set(),
