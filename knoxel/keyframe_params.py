@@ -21,6 +21,10 @@ class KeyframeParams(BaseModel):
     speed_threshold: float = Field(0.07, gt=0, description="noise floor (m/s): a smoothed speed above it is object motion (paper section 4.5)")
     rest_speed: float = Field(0.035, gt=0, description="hysteresis: an OMU triggered by speed_threshold extends over the neighbouring frames (and gaps up to merge_gap_s) while the smoothed speed stays above this (m/s), so it ends when the object is at rest, not when it merely slows down for the set-down; above the worst smoothed noise (~0.017 m/s at sigma 0.0033, ~0.03 at 0.006 with 15 fps)")
     merge_gap_s: float = Field(1.4, ge=0, description="motion frames of one object at most this far apart in time (s) belong to one OMU. Pauses inside one pick-and-place (grip, lift-to-carry, a slow final lowering) leave gaps of up to ~0.8 s in the simulator and ~1.2 s for a very slow set-down; two steps moving the same object leave >= 2 s (1.5 s rest plus gripper times)")
+    unseen_gap_s: float = Field(0.5, gt=0, description="a pause longer than this (s) between an object's perceived "
+                                "frames is a stretch it was not seen in (hidden under the gripper, behind the arm): "
+                                "positions are not smoothed across it, and an object seen again at least "
+                                "min_displacement from where it was last seen moved during it")
     min_omu_s: float = Field(0.4, ge=0, description="a run of motion frames spanning less than this (s) is a blip and ignored")
     min_displacement: float = Field(0.02, ge=0, description="a run whose object ends up less than this far (m) from where it started is not a manipulation (noise or a nudge)")
     contained_fraction: float = Field(0.5, gt=0, le=1, description="a run of another object overlapping an OMU by at least this fraction of its own duration belongs to that OMU (the source is the object that travelled furthest)")

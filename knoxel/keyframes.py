@@ -91,6 +91,9 @@ class Speeds(Table):
     moving: Series[bool] = col("smoothed speed above the threshold")
     airborne: Series[bool] = col("unsupported in mid-air by the smoothed positions and the objects' extents "
                                  "(always false when no extents were given)")
+    seen: Series[bool] = col("the camera perceived the object in this frame; false: a kept frame of a stretch in "
+                             "which it was not seen and after which it was seen elsewhere (it moved unseen: its "
+                             "speed there is the displacement over the stretch's duration)")
 
 
 def frame_step(frames_of_demo: pd.DataFrame, target_fps: float) -> int:
@@ -207,36 +210,70 @@ def object_speeds(frames: pd.DataFrame, params: KeyframeParams | None = None,
         step = frame_step(fd, params.target_fps)
         kept = _block_means(fd, step) if params.block_average and step > 1 else fd[fd["frame"] % step == 0]
         parts, smoothed = [], {}
+        demo_times = np.unique(kept["time"].to_numpy(float))
         for obj, fo in kept.groupby("object_id", sort=True):
-            fo = fo.sort_values("frame")
-            t = fo["time"].to_numpy(float)
-            p = fo[list(AXES)].to_numpy(float)
-            kept_fps = 1.0 / np.median(np.diff(t)) if len(t) > 1 else params.target_fps
-            if len(t) < 2:
-                v = vs = np.zeros_like(p)
-            else:
-                v = np.diff(p, axis=0) / np.diff(t)[:, None]
-                v = np.vstack([v[:1], v])  # frame 0 takes the first difference (raw speed only)
-                ps = np.column_stack([_smooth(t, p[:, k], params, kept_fps) for k in range(3)])
-                vs = np.gradient(ps, t, axis=0)
-                smoothed[str(obj)] = (fo["frame"].to_numpy(), ps)
-            speed = np.linalg.norm(vs, axis=1)
-            parts.append(pd.DataFrame({
-                "demo": demo, "object_id": obj, "frame": fo["frame"].to_numpy(), "time": t,
-                "speed_raw": np.linalg.norm(v, axis=1),
-                "vx": vs[:, 0], "vy": vs[:, 1], "vz": vs[:, 2],
-                "speed": speed, "moving": speed > params.speed_threshold, "airborne": False,
-            }))
+            part, ps = _object_speeds(fo.sort_values("frame"), demo_times, params)
+            parts.append(part.assign(demo=demo, object_id=obj))
+            if ps is not None:
+                smoothed[str(obj)] = ps
         sizes = None if objects is None else objects[objects["demo"] == demo] if "demo" in objects else objects
         air = _airborne(smoothed, sizes, params.support_tolerance)
         for part in parts:
             obj = str(part["object_id"].iloc[0])
             if obj in air:
-                part["airborne"] = air[obj]
+                part.loc[part["seen"].to_numpy(), "airborne"] = air[obj]
         out.extend(parts)
     cols = list(Speeds.to_schema().columns)
     df = pd.concat(out, ignore_index=True) if out else pd.DataFrame(columns=cols)
     return Speeds.validate(df[cols])
+
+
+def _segments(t: np.ndarray, gap_s: float) -> list[slice]:
+    """Stretches of consecutive perceived frames with no pause longer than ``gap_s`` between them."""
+    cuts = np.flatnonzero(np.diff(t) > gap_s + 1e-9) + 1
+    bounds = np.r_[0, cuts, len(t)]
+    return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def _object_speeds(fo: pd.DataFrame, demo_times: np.ndarray, params: KeyframeParams) -> tuple[pd.DataFrame, tuple | None]:
+    """Speeds of one object's kept frames (sorted), and (frames, smoothed xyz) of its seen ones.
+
+    Each stretch the camera saw it without a pause over ``unseen_gap_s`` is smoothed on its own,
+    never across a pause: carried in the gripper, an object is hidden under the hand and is seen
+    again only where it was put. Where it reappears at least ``min_displacement`` from where it
+    was last seen, it moved unseen: the kept frames of the pause become rows (``seen`` false)
+    moving at the displacement over the pause's duration, so the motion forms an OMU like any."""
+    t = fo["time"].to_numpy(float)
+    p = fo[list(AXES)].to_numpy(float)
+    kept_fps = 1.0 / np.median(np.diff(t)) if len(t) > 1 else params.target_fps
+    raw = np.zeros_like(p)
+    if len(t) > 1:
+        raw[1:] = np.diff(p, axis=0) / np.diff(t)[:, None]
+        raw[0] = raw[1]  # frame 0 takes the first difference (raw speed only)
+    ps, vs = p.copy(), np.zeros_like(p)
+    for seg in _segments(t, params.unseen_gap_s):
+        if seg.stop - seg.start >= 2:
+            ps[seg] = np.column_stack([_smooth(t[seg], p[seg, k], params, kept_fps) for k in range(3)])
+            vs[seg] = np.gradient(ps[seg], t[seg], axis=0)
+    rows = [pd.DataFrame({"frame": fo["frame"].to_numpy(), "time": t, "speed_raw": np.linalg.norm(raw, axis=1),
+                          "vx": vs[:, 0], "vy": vs[:, 1], "vz": vs[:, 2], "seen": True})]
+    segs = _segments(t, params.unseen_gap_s)
+    for before, after in zip(segs[:-1], segs[1:]):
+        i, j = before.stop - 1, after.start
+        step = ps[j] - ps[i]
+        if np.linalg.norm(step) < params.min_displacement:
+            continue
+        inside = demo_times[(demo_times > t[i] + 1e-9) & (demo_times < t[j] - 1e-9)]
+        v = step / (t[j] - t[i])
+        frames = np.interp(inside, t, fo["frame"].to_numpy(float)).round().astype(int)
+        rows.append(pd.DataFrame({"frame": frames, "time": inside, "speed_raw": float(np.linalg.norm(v)),
+                                  "vx": v[0], "vy": v[1], "vz": v[2], "seen": False}))
+    out = pd.concat(rows, ignore_index=True).sort_values("time", kind="stable").reset_index(drop=True)
+    out["speed"] = np.linalg.norm(out[["vx", "vy", "vz"]].to_numpy(float), axis=1)
+    out["moving"] = (out["speed"] > params.speed_threshold) | ~out["seen"]
+    out["airborne"] = False
+    smoothed = (fo["frame"].to_numpy(), ps) if len(t) > 1 else None
+    return out, smoothed
 
 
 def _runs(moving: np.ndarray) -> list[tuple[int, int]]:
@@ -260,14 +297,14 @@ def _candidates(so: pd.DataFrame, params: KeyframeParams) -> list[dict]:
     # still belongs to the manipulation)
     airborne = so["airborne"].to_numpy(bool)
     merged: list[list[int]] = []
-    for i0, i1 in _runs(speed > params.rest_speed):
+    moving = so["moving"].to_numpy(bool)
+    for i0, i1 in _runs((speed > params.rest_speed) | moving):
         # a pause of any length in mid-air is no rest: the object is still being carried
         if merged and (t[i0] - t[merged[-1][1]] <= params.merge_gap_s + 1e-9
                        or airborne[merged[-1][1] + 1:i0].all()):
             merged[-1][1] = i1
         else:
             merged.append([i0, i1])
-    moving = so["moving"].to_numpy(bool)
     merged = [[i0, i1] for i0, i1 in merged if moving[i0:i1 + 1].any()]
     dt = np.diff(t, prepend=t[0] - (t[1] - t[0] if len(t) > 1 else 0.0))
     v = so[["vx", "vy", "vz"]].to_numpy(float)

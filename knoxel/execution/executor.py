@@ -230,7 +230,8 @@ class _Executor:
         """Whether the step's effect shows in the perceived ``scene`` (and the robot's own state).
 
         ``before``: the scene perceived before the step; a pick is seen when the gripper holds
-        the object and the camera sees it lifted by ``lift_min`` or more since then.
+        the object and the camera, if it sees the object now, sees it lifted by ``lift_min`` or more
+        since then.
         """
         r = self.body
         if action == "move":
@@ -240,7 +241,10 @@ class _Executor:
                 return False, f"not holding {args[0]} (holding {r.holding or 'nothing'})"
             if before is not None:
                 now, then = self._rows(scene).get(args[0]), self._rows(before).get(args[0])
-                if now is not None and then is not None and float(now.z - then.z) < self.params.lift_min:
+                # held under the hand, the object is often hidden from every desk camera: then only the
+                # fingers can tell (both pads touch it), and the scene's row is where it was last seen
+                hidden = now is not None and "seen" in now.index and not bool(now.seen)
+                if now is not None and then is not None and not hidden and float(now.z - then.z) < self.params.lift_min:
                     return False, f"{args[0]} not seen lifted (rose {float(now.z - then.z):+.3f} m)"
             return True, ""
         o = args[0]

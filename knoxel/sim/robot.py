@@ -27,6 +27,7 @@ from knoxel.sim.arm import FINGER_OPEN, HOME, PANDA_ARM_JOINTS, TCP_LINK, TUCK, 
 from knoxel.sim.grasp import HAND_BOTTOM_ABOVE_TCP, Obstacle, choose_hand_yaw
 from knoxel.sim.gripper import FINGER_JOINTS, FINGER_LINKS, Gripper, Held, joints_by_name
 from knoxel.sim.outcome import SkillOutcome
+from knoxel.sim.panda_model import panda_urdf
 from knoxel.sim.base import BaseMotion, BasePose, _turn_xy, _wrap
 from knoxel.sim.world import GROUP_OBJECT, GROUP_ROBOT, World
 
@@ -87,7 +88,7 @@ class Robot(Arm, BaseMotion):
                                   rgbaColor=[0.25, 0.25, 0.3, 1], physicsClientId=cid)
         self.base_body = p.createMultiBody(0, col, vis, basePosition=[0, 0, pr.arm_mount_height / 2],
                                            physicsClientId=cid)
-        self.arm = p.loadURDF("franka_panda/panda.urdf", [0, 0, pr.arm_mount_height], useFixedBase=True,
+        self.arm = p.loadURDF(panda_urdf(), [0, 0, pr.arm_mount_height], useFixedBase=True,
                               flags=p.URDF_ENABLE_CACHED_GRAPHICS_SHAPES, physicsClientId=cid)
         self.n_links = p.getNumJoints(self.arm, physicsClientId=cid)
         joints, links = joints_by_name(self.arm, cid)

@@ -6,18 +6,24 @@ would tell; its values are the objects' ``marker``) and the camera's view and pr
 matrices, with the known-objects table (shape, class, extent per marker). Nothing else of
 the simulator enters: ``measure`` is a pure function of those inputs and a noise generator.
 
-Position: the centre of the object's visible top face. Every pixel of the object is
-back-projected to a world point (depth noise and quantisation applied to its depth along the
-camera axis); the points within ``top_band`` of its highest point form the top face; the
-face's centre is the area centroid of their convex hull in xy (a hull, not the mean of the
-points, so the denser near side of an obliquely seen face does not pull it), its height the
-median of theirs, and the reported centre lies half the known height below it. For a prism
-that is the centroid of its triangle, not its bounding-box centre: an equilateral triangle
-looks the same turned by 120 degrees, so which corner the bounding box is drawn around
-cannot be seen. A box fitted to all points was not chosen: its yaw is ambiguous for squares
-and circles, and the top face alone met the error target (``benchmarks/bench_camera.py``).
+Position: the centre of the object's top face, fitted to the visible part of it. Every pixel
+of the object is back-projected to a world point (depth noise and quantisation applied to its
+depth along the camera axis); the points within ``top_band`` of its highest point form its
+top (with the upper edges of the side faces the camera sees: those lie on the outline in xy).
+Where the whole top is in view, the centre of its outline is what any estimate gives; a top
+that is partly hidden (a tower's lower block under the one above, a pallet under the arm or
+behind the objects in it) is where estimates differ. The hull centroid of the visible points
+moves toward the visible part (1 to 4 cm, measured); so the known footprint is fitted
+instead: along each direction (the four sides of a box, turned as the minimum-area rectangle
+of the points; sixteen for a cylinder) the outermost visible points are the outline's edge
+unless they border a body nearer the camera (an occluder) or the image border, and the centre
+follows from the edges found and the known half extents. A prism's centre is the area
+centroid of its points' convex hull (the triangle centroid: an equilateral triangle looks the
+same turned by 120 degrees, so its bounding box cannot be placed). The height is the median
+of the top points' minus half the known height.
 
-Visibility: the hull's area over the face's known area. Below ``min_visible`` the object
+Visibility: the area of the convex hull of the top's upward-facing points (normals from the
+back-projected points) over the face's known area. Below ``min_visible`` the object
 is not perceived in that view (out of view, under another object of a tower, behind the
 arm); the view showing most of it is used.
 """
@@ -30,6 +36,7 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
+from scipy.ndimage import minimum_filter
 from scipy.spatial import ConvexHull, QhullError
 
 from knoxel.sim.vision_params import VisionParams
@@ -71,24 +78,61 @@ def top_area(shape: str, size_x: float, size_y: float) -> float:
     return size_x * size_y
 
 
-def world_points(depth: np.ndarray, rows: np.ndarray, cols: np.ndarray, view: View, params: VisionParams,
-                 rng: np.random.Generator) -> np.ndarray:
-    """(n, 3) world points of the depth buffer's pixels (rows, cols), depth noise and quantisation applied."""
+def eye_depths(depth: np.ndarray, view: View, params: VisionParams, rng: np.random.Generator) -> np.ndarray:
+    """(h, w) depth along the camera axis (m) of every pixel of the depth buffer, noise and quantisation applied."""
     p = view.proj
-    eye_depth = p[2, 3] / ((2.0 * depth[rows, cols] - 1.0) + p[2, 2])
+    eye = p[2, 3] / ((2.0 * depth - 1.0) + p[2, 2])
     if params.depth_noise > 0:
-        eye_depth = eye_depth + rng.normal(0.0, params.depth_noise, size=eye_depth.shape)
+        eye = eye + rng.normal(0.0, params.depth_noise, size=eye.shape)
     if params.depth_quantum > 0:
-        eye_depth = np.round(eye_depth / params.depth_quantum) * params.depth_quantum
-    h, w = depth.shape
+        eye = np.round(eye / params.depth_quantum) * params.depth_quantum
+    return eye
+
+
+def back_project(depths: np.ndarray, rows: np.ndarray, cols: np.ndarray, view: View) -> np.ndarray:
+    """(n, 3) world points of the pixels (rows, cols) of the full image at camera-axis ``depths`` (m)."""
+    p = view.proj
     # TinyRenderer samples pixel (row i, column j) at the corner x = j, y = i + 1 of its cell
     # (rows counted from the top): pixel centres (+0.5) put every point half a pixel off (2 mm
     # at 320x240, measured against the truth in tests/perception/test_measured_camera.py).
-    x_ndc = 2.0 * cols / w - 1.0
-    y_ndc = 1.0 - 2.0 * (rows + 1.0) / h
-    eye = np.stack([x_ndc * eye_depth / p[0, 0], y_ndc * eye_depth / p[1, 1], -eye_depth,
-                    np.ones_like(eye_depth)], axis=-1)
-    return (eye @ np.linalg.inv(view.view).T)[:, :3]
+    x_ndc = 2.0 * cols / view.width - 1.0
+    y_ndc = 1.0 - 2.0 * (rows + 1.0) / view.height
+    ex, ey, ez = x_ndc * depths / p[0, 0], y_ndc * depths / p[1, 1], -depths
+    m = np.linalg.inv(view.view)
+    # written out rather than a (n, 4) @ (4, 4) product: BLAS threads only cost at this size
+    return np.stack([m[k, 0] * ex + m[k, 1] * ey + m[k, 2] * ez + m[k, 3] for k in range(3)], axis=-1)
+
+
+def world_points(depth: np.ndarray, rows: np.ndarray, cols: np.ndarray, view: View, params: VisionParams,
+                 rng: np.random.Generator) -> np.ndarray:
+    """(n, 3) world points of the depth buffer's pixels (rows, cols), depth noise and quantisation applied."""
+    return back_project(eye_depths(depth, view, params, rng)[rows, cols], rows, cols, view)
+
+
+def up_facing(world: np.ndarray, rows: np.ndarray, cols: np.ndarray, step: int, min_up: float) -> np.ndarray:
+    """Per pixel (rows, cols) of the (h, w, 3) world-point image: whether its surface faces up (the
+    normal's vertical component at least ``min_up``). The normal is the cross product of one-sided
+    differences ``step`` pixels along a row and a column; of the four sides the most upward one is
+    kept, so a pixel at a face's edge takes its normal from the face and not from what lies beyond."""
+    h, w = world.shape[:2]
+    here = world[rows, cols]
+    best = np.zeros(len(rows))
+    for dc in (step, -step):
+        a = world[rows, np.clip(cols + dc, 0, w - 1)] - here
+        for dr in (step, -step):
+            b = world[np.clip(rows + dr, 0, h - 1), cols] - here
+            n = np.cross(a, b)
+            best = np.maximum(best, np.abs(n[:, 2]) / (np.linalg.norm(n, axis=1) + 1e-12))
+    return best >= min_up
+
+
+def near_occluder(eye: np.ndarray, rows: np.ndarray, cols: np.ndarray, margin: float, reach: int) -> np.ndarray:
+    """Per pixel (rows, cols) of ``eye``: whether a pixel within ``reach`` pixels is nearer the camera by more
+    than ``margin`` (m), or lies outside the image: an object's outline may go on behind it there, so an
+    edge of its visible part found there is not its edge. (An object's own pixels are never that much
+    nearer than its top, the only pixels this is asked of.)"""
+    nearest = minimum_filter(eye, size=2 * reach + 1, mode="constant", cval=-np.inf)
+    return nearest[rows, cols] < eye[rows, cols] - margin
 
 
 def object_pixels(seg: np.ndarray, markers: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -118,31 +162,117 @@ def _hull_centroid(xy: np.ndarray) -> tuple[np.ndarray, float] | None:
     return c, float(area)
 
 
-def _top_face(points: np.ndarray, obj, params: VisionParams) -> dict | None:
-    """Centre and visible fraction of one object's top face from its world points."""
+def _min_area_axes(xy: np.ndarray) -> np.ndarray:
+    """Unit axes (2, 2) of the minimum-area rectangle around the points (an edge of their hull is one side)."""
+    try:
+        v = xy[ConvexHull(xy).vertices]
+    except QhullError:
+        return np.eye(2)
+    edges = np.roll(v, -1, axis=0) - v
+    angles = np.unique(np.round(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2), 4))
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (k, 2): one side's direction per candidate
+    along, across = v @ u.T, v @ np.stack([-u[:, 1], u[:, 0]], axis=1).T
+    best = u[int(np.argmin(np.ptp(along, axis=0) * np.ptp(across, axis=0)))]
+    return np.array([best, [-best[1], best[0]]])
+
+
+def _edge(proj: np.ndarray, hidden: np.ndarray, tol: float) -> tuple[float, bool]:
+    """The outermost value of ``proj`` and whether that is the outline's edge: some of the points
+    there (within ``tol``) border no occluder."""
+    e = float(proj.max())
+    at = proj >= e - tol
+    return e, bool((~hidden[at]).any())
+
+
+def _fit_box(xy: np.ndarray, hidden: np.ndarray, half: tuple[float, float], tol: float) -> np.ndarray:
+    """Centre of a box of known half extents from its visible points: per axis, the midpoint of the two
+    edges where both are seen (or neither), else the seen edge less the half extent."""
+    axes = _min_area_axes(xy)
+    spans = [np.ptp(xy @ a) for a in axes]
+    # which known side lies along which axis: the assignment closer to the visible spans
+    if abs(spans[0] - 2 * half[1]) + abs(spans[1] - 2 * half[0]) < abs(spans[0] - 2 * half[0]) + abs(spans[1] - 2 * half[1]):
+        half = (half[1], half[0])
+    centre = np.zeros(2)
+    for a, h in zip(axes, half):
+        proj = xy @ a
+        hi, hi_ok = _edge(proj, hidden, tol)
+        lo, lo_ok = _edge(-proj, hidden, tol)
+        lo = -lo
+        c = (hi + lo) / 2 if hi_ok == lo_ok else (hi - h if hi_ok else lo + h)
+        centre += c * a
+    return centre
+
+
+def _fit_circle(xy: np.ndarray, hidden: np.ndarray, radius: float, tol: float) -> np.ndarray | None:
+    """Centre of a circle of known radius: least squares over the directions whose outermost visible
+    points are its edge (d . c = edge - r); None when those do not fix both coordinates."""
+    rows, rhs = [], []
+    for t in np.arange(16) * (np.pi / 8):
+        d = np.array([math.cos(t), math.sin(t)])
+        e, ok = _edge(xy @ d, hidden, tol)
+        if ok:
+            rows.append(d)
+            rhs.append(e - radius)
+    if len(rows) < 2:
+        return None
+    a = np.array(rows)
+    if np.linalg.matrix_rank(a, tol=0.3) < 2:
+        return None
+    return np.linalg.lstsq(a, np.array(rhs), rcond=None)[0]
+
+
+def _top_face(points: np.ndarray, hidden: np.ndarray, up: np.ndarray, obj, params: VisionParams) -> dict | None:
+    """Centre and visible fraction of one object's top face from its world points (``hidden``: per
+    point, whether it borders an occluder; ``up``: whether its surface faces up)."""
     z = points[:, 2]
     top_z = np.quantile(z, 0.98)
-    face = points[z >= top_z - (params.top_band + 3 * params.depth_noise)]
+    on_top = z >= top_z - (params.top_band + 3 * params.depth_noise)
+    face, face_hidden = points[on_top], hidden[on_top]
+    # the visible part of the top: the upward-facing points of the band (the upper edges of the side
+    # faces are in the band too; a tower's lower block shows nothing else)
+    seen = _hull_centroid(face[up[on_top], :2])
     found = _hull_centroid(face[:, :2])
-    if found is None:
+    if found is None or seen is None:
         return None
-    (cx, cy), area = found
+    centre, area = found[0], seen[1]
+    xy = face[:, :2]
+    if obj.shape in ("cube", "pallet"):
+        centre = _fit_box(xy, face_hidden, (obj.size_x / 2, obj.size_y / 2), params.edge_tolerance)
+    elif obj.shape == "cylinder":
+        fitted = _fit_circle(xy, face_hidden, obj.size_x / 2, params.edge_tolerance)
+        centre = centre if fitted is None else fitted
     visible = area / top_area(obj.shape, obj.size_x, obj.size_y)
-    return dict(x=float(cx), y=float(cy), z=float(np.median(face[:, 2]) - obj.size_z / 2),
+    return dict(x=float(centre[0]), y=float(centre[1]), z=float(np.median(face[:, 2]) - obj.size_z / 2),
                 visible=float(min(visible, 1.0)), pixels=int(len(points)))
 
 
 def measure_view(images: Images, view: View, known: pd.DataFrame, params: VisionParams,
                  rng: np.random.Generator) -> pd.DataFrame:
     """Every known object seen in one view: centre, visible fraction and pixel count (perceived or not)."""
-    which, rows, cols = object_pixels(images.seg, known["marker"].to_numpy())
-    points = world_points(images.depth, rows, cols, view, params, rng)
-    bounds = np.searchsorted(which, known["marker"].to_numpy()), np.searchsorted(which, known["marker"].to_numpy(), "right")
+    markers = known["marker"].to_numpy()
+    which, rows, cols = object_pixels(images.seg, markers)
+    if len(rows) < 3:
+        return pd.DataFrame(columns=DETECTION_COLUMNS)
+    # only the window around the objects' pixels is back-projected (normals and occluders look a few pixels out)
+    h, w = images.depth.shape
+    pad = max(params.normal_step, params.occluder_reach)
+    r0, c0 = max(int(rows.min()) - pad, 0), max(int(cols.min()) - pad, 0)
+    r1, c1 = min(int(rows.max()) + pad + 1, h), min(int(cols.max()) + pad + 1, w)
+    # (an object's pixel is at least ``pad`` from the window's edge unless the image ends there, so the
+    # occluder filter's "outside" is the image's)
+    eye = eye_depths(images.depth[r0:r1, c0:c1], view, params, rng)
+    grid_r, grid_c = np.divmod(np.arange(eye.size), eye.shape[1])
+    world = back_project(eye.ravel(), grid_r + r0, grid_c + c0, view).reshape(*eye.shape, 3)
+    lr, lc = rows - r0, cols - c0
+    points = world[lr, lc]
+    up = up_facing(world, lr, lc, params.normal_step, params.min_up)
+    hidden = near_occluder(eye, lr, lc, params.occluder_margin, params.occluder_reach)
+    lows, highs = np.searchsorted(which, markers), np.searchsorted(which, markers, "right")
     found_rows = []
-    for obj, lo, hi in zip(known.itertuples(index=False), *bounds):
+    for obj, lo, hi in zip(known.itertuples(index=False), lows, highs):
         if hi - lo < 3:
             continue
-        found = _top_face(points[lo:hi], obj, params)
+        found = _top_face(points[lo:hi], hidden[lo:hi], up[lo:hi], obj, params)
         if found is not None:
             found_rows.append(dict(object_id=obj.object_id, **found))
     return pd.DataFrame(found_rows, columns=DETECTION_COLUMNS)

@@ -39,6 +39,16 @@ class VisionParams(BaseModel):
                                "part of its top face covers at least this fraction of the face's known area")
     top_band: float = Field(0.004, gt=0, description="an object's pixels within this height (plus three depth_noise) "
                             "below its highest measured point belong to its top face (m)")
+    edge_tolerance: float = Field(0.003, gt=0, description="the outermost visible points of an object along a "
+                                  "direction are those within this of the outermost one (m); about a pixel at the desk")
+    occluder_margin: float = Field(0.008, gt=0, description="a pixel of another body nearer the camera than an object's "
+                                   "pixel by more than this hides it (m): the object's outline may go on behind it")
+    occluder_reach: int = Field(2, ge=1, le=5, description="an object's pixel borders an occluder when one is within "
+                                "this many pixels of it (px)")
+    normal_step: int = Field(2, ge=1, le=5, description="a pixel's surface normal is taken from the points this many "
+                             "pixels away along its row and column (px)")
+    min_up: float = Field(0.85, gt=0, le=1, description="a pixel shows part of an object's top when its normal's "
+                          "vertical component is at least this (0.85: within 32 degrees of vertical)")
     min_colour_pixels: int = Field(20, ge=1, description="the learning robot's looks: fewer visible pixels of an "
                                    "object than this in every view and its colour is the mean instead of the median of "
                                    "them (the demonstrations' objects table: sim.min_pixels)")
