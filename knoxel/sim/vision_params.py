@@ -14,16 +14,13 @@ class VisionParams(BaseModel):
     TinyRenderer at each desk camera (``World.desk_camera``) and measured
     (``knoxel.sim.vision.measure``). ``model="eq2"``: the paper's eq. (2), the simulator's true
     centres plus Gaussian noise of the scenario's ``vision.sigma`` at the scenario's
-    ``vision.fps``: the paper's camera, and for now the default (see the comment on ``model``).
+    ``vision.fps``: the paper's camera, for reproducing the paper and the noise benchmark.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    # The default stays eq2 until the measured camera learns experiment 2 (a tower's base and a
-    # pallet with objects in it are measured a centimetre off: their visible "top" takes in side
-    # faces) and renders within make demo's time; see docs/benchmarks.md, "The measured camera".
     model: Literal["rendered", "eq2"] = Field(
-        "eq2", description="'rendered': positions measured in rendered depth images; 'eq2': true centres plus "
+        "rendered", description="'rendered': positions measured in rendered depth images; 'eq2': true centres plus "
         "Gaussian noise (the paper's eq. 2, sigma and fps from the scenario's vision block)")
     # 5 Hz is what the key-frame stage keeps (KeyframeParams.target_fps); each extra frame rendered costs
     # ~20-30 ms per desk camera with the Panda in view (docs/benchmarks.md, bench_camera).
