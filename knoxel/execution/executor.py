@@ -174,6 +174,7 @@ class _Executor:
         self.rows: list[dict] = []
         self.scene: pd.DataFrame | None = None
         self.left_out: set[str] = set()
+        self.missed: dict[str, int] = {}  # object -> picks of it that closed on nothing since it was last held
         self.advance = lambda steps=1, *, total=None: None  # a progress bar's, while run() runs
 
     # ------------------------------------------------------------------ perception
@@ -298,7 +299,8 @@ class _Executor:
                 return None
             desk = str(scene.loc[scene.object_id == o, "desk"].iloc[0])
             return b.pick(o, targets.centre(scene, o), self.clear_top(desk, o),
-                          targets.neighbours(scene, desk, exclude=(o,)), then=then, aim_offset=aim_offset)
+                          targets.neighbours(scene, desk, exclude=(o,), wall=b.pallet_wall), then=then, aim_offset=aim_offset,
+                          believed_yaw=self.guessed_yaw(o))
         if action in ("place-on", "place-in") and not (scene.object_id == args[1]).any():
             return None
         if action == "place-on":
@@ -314,6 +316,18 @@ class _Executor:
         if spot is None:
             return None
         return b.place_at(o, spot[0], spot[1], self.clear_top(spot[0], o), drop_at_fraction=drop)
+
+    def guessed_yaw(self, obj: str) -> float:
+        """The yaw (rad) the robot guesses ``obj`` has for its pick: square to the desk, but for a cube
+        that a pick has missed ``ExecParams.repick_turn`` after every odd number of misses.
+
+        The camera measures no yaw; a cube that fell (a drop, a knock) lies at any yaw, and turned
+        near 45 degrees its corners stand where the open fingers come down. A cylinder gains
+        nothing from a turn, a prism's grip is not square: they are re-aimed by the new look only."""
+        rows = self.scene.loc[self.scene.object_id == obj, "shape"]
+        if rows.empty or str(rows.iloc[0]) != "cube":
+            return 0.0
+        return float(np.radians(self.params.repick_turn)) * (self.missed.get(obj, 0) % 2)
 
     # ------------------------------------------------------------------ logging
     def log(self, attempt: int, step: int, action: str, args: Sequence[str], t_start: float, observed: bool,
@@ -366,7 +380,11 @@ class _Executor:
                 result = None
                 notes.append(f"no free spot on {args[1]} for {args[0]}")
             else:
+                if action in PICKS and self.guessed_yaw(args[0]) != 0.0:
+                    notes.append(f"hand turned {self.params.repick_turn:g} deg: a pick of {args[0]} closed on nothing")
                 result = self.act(action, args, then, spot, drop, aim)
+                if action in PICKS and result is not None and result.outcome is SkillOutcome.MISSED:
+                    self.missed[args[0]] = self.missed.get(args[0], 0) + 1
                 # the skill's truth verdict stays in the simulator: the robot knows only how the skill
                 # ended by its own senses (could not start, the fingers closed on nothing, the grasp let go)
                 if result is not None and result.outcome is not SkillOutcome.DONE:
@@ -378,6 +396,7 @@ class _Executor:
             if seen:
                 if action in PICKS:
                     established.pop(args[0], None)
+                    self.missed.pop(args[0], None)
                 elif action in PLACES:
                     established[args[0]] = (step, action, args)
                 for obj, (k, a, g) in list(established.items()):

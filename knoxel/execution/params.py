@@ -28,6 +28,12 @@ class ExecParams(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     max_replans: int = Field(3, ge=0, description="how many times the robot may replan after an effect it did not see")
+    repick_turn: float = Field(
+        45.0, ge=0, le=90,
+        description="after a pick of a cube closed on nothing, the next pick of it turns the hand this much (deg; "
+        "back again after another miss): the camera gives no yaw, and a cube lying turned 45 degrees is 7.8 cm "
+        "across a square grip, wider than the open fingers leave room for",
+    )
     n_frames: int = Field(10, ge=1, description="camera frames averaged per look at the scene (one look after every step)")
     fault_step: int | None = Field(
         None, ge=0,

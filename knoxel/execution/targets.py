@@ -41,11 +41,13 @@ def clear_top(scene: pd.DataFrame, desk: str, desk_top: float, exclude: tuple[st
     return float(max(desk_top, tops.max())) if len(tops) else float(desk_top)
 
 
-def neighbours(scene: pd.DataFrame, desk: str, exclude: tuple[str, ...] = ()) -> list[Obstacle]:
+def neighbours(scene: pd.DataFrame, desk: str, exclude: tuple[str, ...] = (), wall: float = 0.0) -> list[Obstacle]:
     """What the camera sees standing on ``desk``: centre, top, and a radius holding the footprint
-    whatever the (unperceived) yaw, half the horizontal diagonal."""
+    whatever the (unperceived) yaw, half the horizontal diagonal; a pallet as its walls (``wall``
+    thick), in the desk's axes as the robot believes its pallets are (``pallet_slot``)."""
     rows = scene[(scene.desk == desk) & ~scene.object_id.isin(exclude)]
-    return [Obstacle.around(r.x, r.y, r.z + r.size_z / 2, r.size_x, r.size_y) for r in rows.itertuples(index=False)]
+    return [Obstacle.around(r.x, r.y, r.z + r.size_z / 2, r.size_x, r.size_y, wall if r.shape == "pallet" else 0.0)
+            for r in rows.itertuples(index=False)]
 
 
 def pallet_slot(scene: pd.DataFrame, pallet: str, wall: float, exclude: tuple[str, ...] = ()) -> tuple[np.ndarray, float] | None:

@@ -114,13 +114,17 @@ class Body:
         return _act(self.__robot.park())
 
     def pick(self, obj: str, at: Sequence[float], clear_top: float, neighbours: Sequence[Obstacle],
-             then: Sequence[float] | None = None, aim_offset: Sequence[float] | None = None) -> Act:
+             then: Sequence[float] | None = None, aim_offset: Sequence[float] | None = None,
+             believed_yaw: float = 0.0) -> Act:
         """Grasp ``obj`` perceived centred at ``at`` (xyz), beside the perceived ``neighbours``;
-        ``then``: the xy it goes to next. ``aim_offset`` (xy, m): an injected fault, the hand
-        goes this far beside ``at`` (the robot still believes it aimed at ``at``)."""
+        ``then``: the xy it goes to next; ``believed_yaw`` (rad): the yaw the robot guesses the
+        object has (the camera gives none; square to the desk unless a pick missed). ``aim_offset``
+        (xy, m): an injected fault, the hand goes this far beside ``at`` (the robot still believes
+        it aimed at ``at``)."""
         if aim_offset is not None:
             self.__robot.aim_offset = np.asarray(aim_offset, dtype=float)
-        return _act(self.__robot.pick(obj, then=then, at=at, clear_top=clear_top, neighbours=neighbours))
+        return _act(self.__robot.pick(obj, then=then, at=at, clear_top=clear_top, neighbours=neighbours,
+                                      believed_yaw=believed_yaw))
 
     # a put-down is followed by a fixed wait (``SimParams.blind_settle``), not by the true speed
     def place_on(self, obj: str, target: str, support_xy: Sequence[float], support_top: float, clear_top: float,

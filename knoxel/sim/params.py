@@ -60,6 +60,8 @@ class SimParams(BaseModel):
     grasp_descent_factor: float = Field(0.5, gt=0, le=1, description="hand speed of the final grasp descent over approach_speed")
     hand_margin: float = Field(0.01, ge=0, description="least gap kept between the hand and a neighbour taller than its underside at a grasp; closer, a cube or cylinder is gripped turned a quarter when that leaves more room (m)")
     finger_play: float = Field(0.015, ge=0, description="extra opening of each finger over the object's half width on approach (m)")
+    finger_play_min: float = Field(0.006, ge=0, description="the least such extra opening, used where at finger_play neither hand yaw keeps the fingers clear of a neighbour taller than their tips (m)")
+    finger_margin: float = Field(0.004, ge=0, description="least gap kept between the open fingers and a neighbour taller than their tips at a grasp (m)")
     # 5 mm: a held object lags the kinematically moved hand through the constraint's error
     # correction, 1.6 mm at 0.2 m/s (measured; more where the base turns the hand faster); an
     # object slipping out moves centimetres. A closing finger stops at real contact (distance 0).

@@ -24,7 +24,7 @@ from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner
 
 from knoxel.sim import primitives
 from knoxel.sim.arm import FINGER_OPEN, HOME, PANDA_ARM_JOINTS, TCP_LINK, TUCK, Arm, _Settle
-from knoxel.sim.grasp import HAND_BOTTOM_ABOVE_TCP, Obstacle, choose_hand_yaw
+from knoxel.sim.grasp import Obstacle, choose_grasp
 from knoxel.sim.gripper import FINGER_JOINTS, FINGER_LINKS, Gripper, Held, joints_by_name
 from knoxel.sim.outcome import SkillOutcome
 from knoxel.sim.base import BaseMotion, BasePose, _turn_xy, _wrap
@@ -114,6 +114,7 @@ class Robot(Arm, BaseMotion):
         self.finger = FINGER_OPEN
         self._fingers = (FINGER_OPEN, FINGER_OPEN)  # the joint targets last applied to both fingers
         self._grasp_offset: np.ndarray | None = None  # TCP - believed object centre, for a perceived grasp
+        self._grasp_yaw = 0.0  # with it: the believed object yaw minus the hand's (it turns with the hand)
         self._watch: list[_Settle] = []
         self.aim_offset: np.ndarray | None = None  # an injected fault: the next pick aims this far (xy, m) off
         self.desk = desk
@@ -146,7 +147,8 @@ class Robot(Arm, BaseMotion):
         return self.drive_to(self.desk)
 
     def pick(self, obj: str, then: Sequence[float] | str | None = None, at: Sequence[float] | None = None,
-             clear_top: float | None = None, neighbours: Sequence[Obstacle] | None = None) -> SkillResult:
+             clear_top: float | None = None, neighbours: Sequence[Obstacle] | None = None,
+             believed_yaw: float = 0.0) -> SkillResult:
         """Grasp ``obj`` from above and lift it clear of everything on its desk.
 
         ``then`` (a world xy, or an object id) is where the object will go next: the robot
@@ -154,7 +156,8 @@ class Robot(Arm, BaseMotion):
         ``at`` (world xyz) is where the robot believes the object's centre is, and
         ``clear_top`` (world z) the highest top on its desk, and ``neighbours`` what stands on
         that desk, as its camera perceives them; the hand then goes there, square to the desk
-        (the camera gives no yaw), and the later ``place_*`` keep steering by that belief.
+        (the camera gives no yaw) or to ``believed_yaw`` (rad, world: the yaw the robot guesses
+        after a pick that missed), and the later ``place_*`` keep steering by that belief.
         Without them the robot aims by the simulator's truth (the demonstrating robot).
         """
         w, pr = self.world, self.params
@@ -173,14 +176,16 @@ class Robot(Arm, BaseMotion):
             c = self._centre(obj)
         desk = w.desk_at(c[:2]) or w.nearest_desk(c[:2])
         # hand yaw: the object's face direction nearest to the arm's heading (believed: square to the desk)
-        yaw = 0.0 if believed else w.pose(obj).yaw
+        yaw = float(believed_yaw) if believed else w.pose(obj).yaw
         k = round(_wrap(self.base.yaw - yaw) / (math.pi / 2))
         width = min(o.extent[0], o.extent[1])
         grasp_dz = max(0.0, o.half_height - pr.grasp_below_top)
         if neighbours is None:
             neighbours = self._neighbours(desk, exclude=obj)
-        self._hand_yaw = choose_hand_yaw(_wrap(yaw + k * math.pi / 2), abs(o.extent[0] - o.extent[1]) < 1e-3, c[:2],
-                                         c[2] + grasp_dz + HAND_BOTTOM_ABOVE_TCP, neighbours, pr.hand_margin)
+        hand = choose_grasp(_wrap(yaw + k * math.pi / 2), abs(o.extent[0] - o.extent[1]) < 1e-3, c[:2], c[2] + grasp_dz,
+                            width, neighbours, pr.hand_margin, pr.finger_margin, (pr.finger_play, pr.finger_play_min),
+                            FINGER_OPEN)
+        self._hand_yaw = hand.yaw
         # the two fingers grip alike turned a half turn: keep the hand within a quarter turn of the
         # base's heading. Turned further, the wrist ran into its joint limit, IK left the hand line
         # for another arm branch and swung the hand 10 cm in a step, flinging the held object out
@@ -193,10 +198,10 @@ class Robot(Arm, BaseMotion):
             at[:2] += self.aim_offset
             above[:2] += self.aim_offset
             self.aim_offset = None
-        held, closed_at = primitives.pick(self, primitives.GraspPose(at, above, min(FINGER_OPEN, width / 2 + pr.finger_play),
-                                                                     width))
+        held, closed_at = primitives.pick(self, primitives.GraspPose(at, above, hand.opening, width))
         t_grasp = w.time
         self._grasp_offset = closed_at - c if believed and held is not None else None
+        self._grasp_yaw = _wrap(yaw - self._hand_yaw)  # the believed object yaw, relative to the hand
         ok = held == obj and w.pose(obj).z > c[2] + pr.lift_min / 4
         outcome = SkillOutcome.MISSED if held is None else (SkillOutcome.DONE if ok else SkillOutcome.EFFECT_NOT_HELD)
         note = {SkillOutcome.MISSED: "the fingers closed on nothing to hold",
@@ -278,11 +283,12 @@ class Robot(Arm, BaseMotion):
         """The hand turn (rad) that squares the held ``obj`` to ``axes`` (a yaw), modulo its symmetry.
 
         The demonstrator knows the object's yaw; the learning robot perceives none and believes
-        the object square to the desk, as it grasped it, so it turns only by what it believes."""
+        the object as it guessed at the grasp (square to the desk, or its ``believed_yaw``), turned
+        since with the hand, so it turns only by what it believes."""
         sym = SYMMETRY.get(self.world.objects[obj].spec.shape)
         if sym is None:
             return 0.0
-        yaw = self.world.pose(obj).yaw if self._grasp_offset is None else 0.0
+        yaw = self.world.pose(obj).yaw if self._grasp_offset is None else self._hand_yaw + self._grasp_yaw
         return float((axes - yaw + sym / 2) % sym - sym / 2)
 
     def _place(self, action: str, obj: str, target: str, goal_xy, goal_z: float, holds: Callable[[], bool],
@@ -355,7 +361,8 @@ class Robot(Arm, BaseMotion):
         for i, o in self.world.objects.items():
             if i != exclude and self.world.object_desk(i) == desk:
                 ps = self.world.pose(i)
-                out.append(Obstacle.around(ps.x, ps.y, self.world.top_of(i), o.extent[0], o.extent[1]))
+                wall = self.params.pallet_wall if o.spec.shape == "pallet" else 0.0
+                out.append(Obstacle.around(ps.x, ps.y, self.world.top_of(i), o.extent[0], o.extent[1], wall, ps.yaw))
         return out
 
     def _clear_top(self, desk: str, exclude: str | None) -> float:
