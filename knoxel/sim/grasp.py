@@ -117,8 +117,9 @@ def _gap(footprint: np.ndarray, o: Obstacle) -> float:
     if o.wall > 0:
         return min(convex_gap(footprint, w) for w in _walls(o))
     centre = np.array([o.x, o.y])
-    inside = all(np.cross(footprint[(k + 1) % 4] - footprint[k], centre - footprint[k]) >= 0 for k in range(4)) or \
-        all(np.cross(footprint[(k + 1) % 4] - footprint[k], centre - footprint[k]) <= 0 for k in range(4))
+    edges = [(footprint[(k + 1) % 4] - footprint[k], centre - footprint[k]) for k in range(4)]
+    sides = [e[0] * d[1] - e[1] * d[0] for e, d in edges]  # which side of each edge the centre lies on
+    inside = all(s >= 0 for s in sides) or all(s <= 0 for s in sides)
     d = min(_point_segment(centre, footprint[k], footprint[(k + 1) % 4]) for k in range(4))
     return (-d if inside else d) - o.radius
 

@@ -147,8 +147,6 @@ def test_failures_end_without_raising(exp1):
 
 
 # ---------------------------------------------------------------------------------- experiment 2
-@pytest.mark.xfail(strict=False, reason="physical grasp (issue 19, open): the cube dropped by the injected fault "
-                   "lands turned, and the re-pick aimed square to the desk closes on nothing in every replan")
 def test_experiment2_injected_fault_is_seen_and_replanned(exp2):
     """All eight placements of a hand-written plan; the last one drops the cube for real half-way.
     The camera sees it is not in the pallet, the real planner plans the rest, and the goal holds."""
@@ -180,6 +178,36 @@ def test_experiment2_injected_fault_is_seen_and_replanned(exp2):
         assert all(world.objects[o].spec.shape == "cube" for o in contents["bright_pallet_a"])
         assert all(world.objects[o].spec.shape == "cylinder" for o in contents["dark_pallet_b"])
         assert all(world.is_in(o, p) for p, objs in contents.items() for o in objs)  # at rest, in place
+
+
+def test_a_cube_whose_pick_missed_is_picked_again_with_the_hand_turned_45_degrees(exp2):
+    """The camera gives no yaw. The first pick of a cube is aimed 5 cm beside it (a real miss); the
+    replanned pick of the same cube turns the hand 45 degrees (``ExecParams.repick_turn``) and holds
+    it. The turn is read from pybullet: the hand link's yaw against the cube's, modulo a quarter."""
+    import pybullet as p
+
+    with build_reproduction(exp2) as world:
+        calls = []
+
+        def again(scene, desk, holding):
+            calls.append(desk)
+            return plan_table([("pick", ["cube_red_r", desk])])
+
+        plan = plan_table([("move", ["desk1", "desk2"]), ("pick", ["cube_red_r", "desk2"])])
+        result = execute_plan(Body(world, world.robot), plan, again, ExecParams(fault_aim_offset=0.05),
+                              exp2.vision.sigma, exp2.seed, exp2.vision.fps)
+        log = result.log
+        _check_log(log, world)
+        missed = log[(log.attempt == 0) & (log.action == "pick")].iloc[0]
+        assert not missed.observed and "skill missed" in missed.note
+        repick = log[log.attempt == 1].iloc[0]
+        assert repick.observed and "hand turned 45 deg" in repick.note
+        assert result.completed and result.replans == 1 and calls
+        r = world.robot
+        assert r.holding == "cube_red_r"
+        hand = p.getEulerFromQuaternion(p.getLinkState(r.arm, r.tcp_link, physicsClientId=world.client)[1])[2]
+        rel = (hand - world.pose("cube_red_r").yaw) % (np.pi / 2)
+        assert min(rel, np.pi / 2 - rel) == pytest.approx(np.pi / 4, abs=0.1)
 
 
 def test_experiment1_pick_aimed_5_cm_off_misses_and_the_robot_recovers(exp1):

@@ -41,15 +41,9 @@ def sweep(tmp_path_factory, prefect_server):
     return {d["family"]: row for d in docs for row in df.to_dict("records") if row["scenario"] == d["name"]}
 
 
-# A known regression of the physical grasp (issue 19, open): this family's small scene has a cylinder
-# standing 4 cm from a pallet as tall as it; the demonstrator's finger lands on the pallet's wall and
-# the fingers close on nothing in all three attempts (the hand's quarter turn weighs only neighbours
-# taller than the hand's underside, not those the fingers reach down beside).
-KNOWN = {"sort_shape": "a finger lands on a neighbouring pallet's wall: the pick misses (issue 19)"}
-
-
-@pytest.mark.parametrize("family", [pytest.param(f, marks=pytest.mark.xfail(reason=KNOWN[f], strict=False))
-                                    if f in KNOWN else f for f in FAMILIES])
+# sort_shape's small scene has a cylinder 3.7 cm from a pallet as tall as itself: a finger landed on the
+# wall until the grasp kept the fingers, not only the hand, clear of such neighbours (knoxel.sim.grasp).
+@pytest.mark.parametrize("family", FAMILIES)
 def test_family_passes_end_to_end(sweep, family):
     row = sweep[family]
     assert row["passed"], {k: row[k] for k in ("error", "concepts_match", "goal_satisfied", "goal_satisfied_truth",
