@@ -47,6 +47,7 @@ import numpy as np
 import pandas as pd
 
 from knoxel.execution.params import ExecParams
+from knoxel.planning.actions import BY_NAME
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.problem import place_constant
 from knoxel.progress import progress
@@ -58,12 +59,10 @@ from knoxel.sim.outcome import SkillOutcome
 
 LOG_COLUMNS = ["attempt", "step", "action", "arguments", "t_start", "t_end", "robot_desk", "observed", "poses", "note"]
 
-PICKS = ("pick", "unstack", "pick-from-pallet", "pick-from-place")
-PLACES = ("place-on", "place-in", "place-on-desk", "place-at")
-ACTIONS = ("move", *PICKS, *PLACES)
-# numeric-form arity of each action (its leading parameters)
-ARITY = {"move": 2, "pick": 2, "unstack": 3, "pick-from-pallet": 3, "pick-from-place": 3,
-         "place-on": 3, "place-in": 3, "place-on-desk": 2, "place-at": 3}
+
+
+def _kind(action: str) -> str:
+    return BY_NAME[action].kind
 
 _PLACE = re.compile(r"^(?P<desk>.+)_(?P<const>place_x(?P<x>m?\d+)_y(?P<y>m?\d+))$")
 
@@ -232,10 +231,10 @@ class _Executor:
         ``before``: the scene perceived before the step; a pick is seen when the gripper holds
         the object and the camera sees it lifted by ``lift_min`` or more since then.
         """
-        r = self.body
-        if action == "move":
+        r, effect = self.body, BY_NAME[action].effect
+        if effect == "robot-at":
             return (r.desk == args[1], "" if r.desk == args[1] else f"robot at {r.desk}, not {args[1]}")
-        if action in PICKS:
+        if effect == "holding":
             if r.holding != args[0]:
                 return False, f"not holding {args[0]} (holding {r.holding or 'nothing'})"
             if before is not None:
@@ -244,11 +243,9 @@ class _Executor:
                     return False, f"{args[0]} not seen lifted (rose {float(now.z - then.z):+.3f} m)"
             return True, ""
         o = args[0]
-        if action == "place-on":
-            return self.relation_seen(scene, "on", o, args[1])
-        if action == "place-in":
-            return self.relation_seen(scene, "in", o, args[1])
-        if action == "place-on-desk":
+        if effect in ("on", "in"):
+            return self.relation_seen(scene, effect, o, args[1])
+        if effect == "on-desk":
             return self.on_desk_seen(scene, o, args[1], None)
         desk, xy = parse_place(args[1])
         return self.on_desk_seen(scene, o, desk, xy)
@@ -257,19 +254,20 @@ class _Executor:
     def target_of(self, action: str, args: Sequence[str], spots: dict[int, tuple[str, tuple[float, float]]],
                   index: int) -> str | np.ndarray | None:
         """The world xy where a place step puts its object, as perceived (None where unknown)."""
-        if action == "place-on" and (self.scene.object_id == args[1]).any():
+        skill = BY_NAME[action].skill
+        if skill == "place_on" and (self.scene.object_id == args[1]).any():
             return targets.centre(self.scene, args[1])[:2]
-        if action == "place-in" and (self.scene.object_id == args[1]).any():
+        if skill == "place_in" and (self.scene.object_id == args[1]).any():
             slot = targets.pallet_slot(self.scene, args[1], self.body.pallet_wall, exclude=(args[0],))
             return slot[0] if slot is not None else targets.centre(self.scene, args[1])[:2]
-        if action in ("place-on-desk", "place-at"):
+        if skill == "place_at":
             desk, xy = spots[index]
             return np.asarray(self.body.desks[desk].xy, float) + np.asarray(xy, float)
         return None
 
     def spot_for(self, action: str, args: Sequence[str]) -> tuple[str, tuple[float, float]] | None:
         """(desk, desk-relative xy) of a place-on-desk / place-at step; None where no free spot."""
-        if action == "place-at":
+        if BY_NAME[action].effect == "at":  # at a named place; else anywhere free on the desk
             desk, xy = parse_place(args[1])
             return (args[2] if len(args) > 2 else desk), xy
         desk = args[1]
@@ -289,23 +287,23 @@ class _Executor:
         """Run the step's skill, aimed by the last look; None when perception gives it no target.
 
         ``aim_offset`` (xy, m): an injected fault of a pick (``ExecParams.fault_aim_offset``)."""
-        b, scene = self.body, self.scene
-        if action == "move":
+        b, scene, skill = self.body, self.scene, BY_NAME[action].skill
+        if skill == "drive_to":
             return b.drive_to(args[1])
         o = args[0]
-        if action in PICKS:
+        if skill == "pick":
             if not (scene.object_id == o).any():
                 return None
             desk = str(scene.loc[scene.object_id == o, "desk"].iloc[0])
             return b.pick(o, targets.centre(scene, o), self.clear_top(desk, o),
                           targets.neighbours(scene, desk, exclude=(o,)), then=then, aim_offset=aim_offset)
-        if action in ("place-on", "place-in") and not (scene.object_id == args[1]).any():
+        if skill in ("place_on", "place_in") and not (scene.object_id == args[1]).any():
             return None
-        if action == "place-on":
+        if skill == "place_on":
             desk = str(scene.loc[scene.object_id == args[1], "desk"].iloc[0])
             return b.place_on(o, args[1], targets.centre(scene, args[1])[:2], targets.top(scene, args[1]),
                               self.clear_top(desk, o), drop_at_fraction=drop)
-        if action == "place-in":
+        if skill == "place_in":
             slot = targets.pallet_slot(scene, args[1], b.pallet_wall, exclude=(o,))
             if slot is None:
                 return None
@@ -330,61 +328,22 @@ class _Executor:
         """Execute one plan; (every effect seen, why not)."""
         steps = plan.sort_values("step").reset_index(drop=True)
         actions = [str(a) for a in steps["action"]]
-        arguments = [[str(x) for x in a][: ARITY.get(act, len(a))] for act, a in zip(actions, steps["arguments"])]
         for act in actions:
-            if act not in ACTIONS:
+            if act not in BY_NAME:
                 return False, f"unknown action {act!r} in the plan"
-        fault = self.params.fault_step if attempt == 0 else None
-        miss = self.params.fault_aim_offset if attempt == 0 else None
+        arguments = [[str(x) for x in a][: BY_NAME[act].arity] for act, a in zip(actions, steps["arguments"])]
+        # the injected faults (ExecParams) hit the first plan only, once each
+        self._fault_step = self.params.fault_step if attempt == 0 else None
+        self._fault_aim = self.params.fault_aim_offset if attempt == 0 else None
         established: dict[str, tuple[int, str, list[str]]] = {}  # object -> (step, place action, args)
         spots: dict[int, tuple[str, tuple[float, float]] | None] = {}
-        note_prefix = first_note
         for i, (action, args) in enumerate(zip(actions, arguments)):
             step = int(steps.loc[i, "step"])
             t_start = self.body.time - self.t0
-            notes = [note_prefix] if note_prefix else []
-            note_prefix = ""
-            then = None
-            if action in PICKS and i + 1 < len(actions) and actions[i + 1] in PLACES:
-                nxt = i + 1
-                if actions[nxt] in ("place-on-desk", "place-at"):
-                    spots[nxt] = self.spot_for(actions[nxt], arguments[nxt])
-                if spots.get(nxt) is not None or actions[nxt] in ("place-on", "place-in"):
-                    then = self.target_of(actions[nxt], arguments[nxt], spots, nxt)
-            spot = None
-            if action in ("place-on-desk", "place-at"):
-                spot = spots.get(i) or self.spot_for(action, args)
-            drop = None
-            if fault is not None and action in PLACES and i >= fault:
-                drop, fault = self.params.fault_fraction, None
-                notes.append(f"fault injected: grasp released at {drop:g} of the carry")
-            aim = None
-            if miss is not None and action in PICKS:
-                aim, miss = (0.0, miss), None
-                notes.append(f"fault injected: pick aimed {aim[1]:+g} m along y beside the perceived object")
-            if action in ("place-on-desk", "place-at") and spot is None:
-                result = None
-                notes.append(f"no free spot on {args[1]} for {args[0]}")
-            else:
-                result = self.act(action, args, then, spot, drop, aim)
-                # the skill's truth verdict stays in the simulator: the robot knows only how the skill
-                # ended by its own senses (could not start, the fingers closed on nothing, the grasp let go)
-                if result is not None and result.outcome is not SkillOutcome.DONE:
-                    notes.append(f"skill {result.outcome.value}" + (f": {result.note}" if result.note else ""))
-            park = action in PLACES or (action in PICKS and self.body.holding is None)
-            before = self.scene
-            scene = self.look(park=park, colours=False)
-            seen, why = self.effect_seen(action, args, scene, before) if result is not None else (False, "not attempted")
-            if seen:
-                if action in PICKS:
-                    established.pop(args[0], None)
-                elif action in PLACES:
-                    established[args[0]] = (step, action, args)
-                for obj, (k, a, g) in list(established.items()):
-                    still, why_k = self.effect_seen(a, g, scene)
-                    if not still:
-                        seen, why = False, f"effect of step {k} ({a} {' '.join(g)}) no longer seen: {why_k}"
-                        break
+            notes = [first_note] if first_note and i == 0 else []
+            then = self._next_target(actions, arguments, spots, i)
+            result = self._attempt(action, args, i, spots, then, notes)
+            seen, why, scene = self._check(action, args, step, result, established)
             if not seen:
                 notes.append(f"effect not observed: {why}")
             self.log(attempt, step, action, args, t_start, seen, scene, "; ".join(notes))
@@ -392,6 +351,66 @@ class _Executor:
             if not seen:
                 return False, f"attempt {attempt} step {step} ({action} {' '.join(args)}): {why}"
         return True, ""
+
+    def _next_target(self, actions: list[str], arguments: list[list[str]],
+                     spots: dict[int, tuple[str, tuple[float, float]] | None], i: int):
+        """Where a pick followed by a place will carry its object (world xy; None: unknown or not a pick).
+
+        A desk spot chosen here is kept in ``spots`` for the place step."""
+        if _kind(actions[i]) != "pick" or i + 1 >= len(actions) or _kind(actions[i + 1]) != "place":
+            return None
+        nxt = i + 1
+        skill = BY_NAME[actions[nxt]].skill
+        if skill == "place_at":
+            spots[nxt] = self.spot_for(actions[nxt], arguments[nxt])
+        if spots.get(nxt) is not None or skill in ("place_on", "place_in"):
+            return self.target_of(actions[nxt], arguments[nxt], spots, nxt)
+        return None
+
+    def _attempt(self, action: str, args: Sequence[str], i: int,
+                 spots: dict[int, tuple[str, tuple[float, float]] | None], then, notes: list[str]):
+        """Run step ``i``'s skill with any fault due; the skill's result (None: not attempted)."""
+        kind, skill = _kind(action), BY_NAME[action].skill
+        spot = (spots.get(i) or self.spot_for(action, args)) if skill == "place_at" else None
+        drop = None
+        if self._fault_step is not None and kind == "place" and i >= self._fault_step:
+            drop, self._fault_step = self.params.fault_fraction, None
+            notes.append(f"fault injected: grasp released at {drop:g} of the carry")
+        aim = None
+        if self._fault_aim is not None and kind == "pick":
+            aim, self._fault_aim = (0.0, self._fault_aim), None
+            notes.append(f"fault injected: pick aimed {aim[1]:+g} m along y beside the perceived object")
+        if skill == "place_at" and spot is None:
+            notes.append(f"no free spot on {args[1]} for {args[0]}")
+            return None
+        result = self.act(action, args, then, spot, drop, aim)
+        # the skill's truth verdict stays in the simulator: the robot knows only how the skill
+        # ended by its own senses (could not start, the fingers closed on nothing, the grasp let go)
+        if result is not None and result.outcome is not SkillOutcome.DONE:
+            notes.append(f"skill {result.outcome.value}" + (f": {result.note}" if result.note else ""))
+        return result
+
+    def _check(self, action: str, args: list[str], step: int, result,
+               established: dict[str, tuple[int, str, list[str]]]) -> tuple[bool, str, pd.DataFrame]:
+        """Look and check the step's effect and every effect established before; (seen, why not, scene)."""
+        kind = _kind(action)
+        park = kind == "place" or (kind == "pick" and self.body.holding is None)
+        before = self.scene
+        scene = self.look(park=park, colours=False)
+        if result is None:
+            return False, "not attempted", scene
+        seen, why = self.effect_seen(action, args, scene, before)
+        if not seen:
+            return False, why, scene
+        if kind == "pick":
+            established.pop(args[0], None)
+        elif kind == "place":
+            established[args[0]] = (step, action, args)
+        for k, a, g in list(established.values()):
+            still, why_k = self.effect_seen(a, g, scene)
+            if not still:
+                return False, f"effect of step {k} ({a} {' '.join(g)}) no longer seen: {why_k}", scene
+        return True, "", scene
 
     # ------------------------------------------------------------------ recovery
     def recover(self) -> tuple[pd.DataFrame, list[str]]:

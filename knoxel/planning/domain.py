@@ -34,6 +34,7 @@ import unified_planning.shortcuts as ups
 from unified_planning.model import Fluent, InstantaneousAction, Object, Type
 from unified_planning.model.fnode import FNode
 
+from knoxel.planning.actions import ACTIONS, BREAKING_ACTION, BY_NAME, FORMING_ACTION, PUT, TAKE, Action
 from knoxel.planning.params import ActionCosts
 
 ups.get_environment().credits_stream = None
@@ -52,12 +53,6 @@ RELATIONS: dict[str, tuple[str, str]] = {
     "at": ("block", "place"),
 }
 PARAM_OF = {"pallet": "p", "place": "pl", "color_name": "c", "shape_name": "s", "class_name": "k", "place_name": "pn"}
-# Actions whose cost is the "move", "pick" or "place" cost.
-ACTION_KIND = {
-    "move": "move",
-    "pick": "pick", "unstack": "pick", "pick-from-pallet": "pick", "pick-from-place": "pick",
-    "place-on": "place", "place-in": "place", "place-on-desk": "place", "place-at": "place",
-}
 
 
 @dataclass(frozen=True)
@@ -81,27 +76,25 @@ class WorldModel:
 
     def action_costs(self) -> dict[InstantaneousAction, FNode]:
         per_kind = {"move": self.costs.move, "pick": self.costs.pick, "place": self.costs.place}
-        return {a: ups.Int(per_kind[ACTION_KIND[name]]) for name, a in self.actions.items()}
+        return {a: ups.Int(per_kind[BY_NAME[name].kind]) for name, a in self.actions.items()}
 
 
-def build_model(costs: ActionCosts | None = None, numeric: bool = True) -> WorldModel:
-    """Build the world model; ``numeric=False`` gives the counting form (see module doc)."""
-    costs = costs or ActionCosts()
-    T: dict[str, Type] = {}
-    T["desk"] = ups.UserType("desk")
-    T["thing"] = ups.UserType("thing")
+def _types(numeric: bool) -> dict[str, Type]:
+    T: dict[str, Type] = {"desk": ups.UserType("desk"), "thing": ups.UserType("thing")}
     for sub in ("block", "pallet", "place"):
         T[sub] = ups.UserType(sub, T["thing"])
     for _, tname in PROPERTIES.values():
         T[tname] = ups.UserType(tname)
     if not numeric:
         T["count"] = ups.UserType("count")
-    B = ups.BoolType()
+    return T
+
+
+def _fluents(T: Mapping[str, Type], numeric: bool) -> dict[str, Fluent]:
     F: dict[str, Fluent] = {}
 
-    def fl(name: str, typ=B, **sig: str) -> Fluent:
-        F[name] = ups.Fluent(name, typ, **{k: T[v] for k, v in sig.items()})
-        return F[name]
+    def fl(name: str, typ=None, **sig: str) -> None:
+        F[name] = ups.Fluent(name, typ or ups.BoolType(), **{k: T[v] for k, v in sig.items()})
 
     fl("robot-at", d="desk")
     fl("hand-empty")
@@ -122,120 +115,64 @@ def build_model(costs: ActionCosts | None = None, numeric: bool = True) -> World
         fl("capacity-is", t="thing", n="count")
         fl("within", t="thing", n="count")
         fl("succ", n="count", m="count")
+    return F
 
-    A: dict[str, InstantaneousAction] = {}
-    arity: dict[str, int] = {}
 
-    def action(name: str, counted: bool = False, **params: str) -> InstantaneousAction:
-        arity[name] = len(params)
-        if counted and not numeric:
-            params = {**params, "n": "count", "m": "count"}
-        a = ups.InstantaneousAction(name, **{k: T[v] for k, v in params.items()})
-        A[name] = a
-        return a
+def _literal(a: InstantaneousAction, F: Mapping[str, Fluent], text: str) -> tuple[FNode, bool]:
+    """(atom, value) of a literal ``"[not] fluent arg ..."`` or ``"!= a b"`` over ``a``'s parameters."""
+    words = text.split()
+    value = words[0] != "not"
+    name, *args = words if value else words[1:]
+    if name == "!=":
+        return ups.Equals(*(a.parameter(x) for x in args)), False
+    return F[name](*(a.parameter(x) for x in args)), value
 
-    def form(a: InstantaneousAction, target, up: bool) -> None:
-        """Capacity rule on ``target``: precondition (forming only) and amount change."""
-        if numeric:
-            if up:
-                a.add_precondition(ups.LT(F["amount"](target), F["capacity"](target)))
-                a.add_increase_effect(F["amount"](target), 1)
-            else:
-                a.add_decrease_effect(F["amount"](target), 1)
-            return
-        n, m = a.parameter("n"), a.parameter("m")
-        a.add_precondition(F["amount-is"](target, n))
+
+def _capacity(a: InstantaneousAction, F: Mapping[str, Fluent], target: str, up: bool, numeric: bool) -> None:
+    """Capacity rule on ``target``: precondition (forming only) and amount change."""
+    t = a.parameter(target)
+    if numeric:
         if up:
-            a.add_precondition(F["succ"](n, m))
-            a.add_precondition(F["within"](target, m))
+            a.add_precondition(ups.LT(F["amount"](t), F["capacity"](t)))
+            a.add_increase_effect(F["amount"](t), 1)
         else:
-            a.add_precondition(F["succ"](m, n))
-        a.add_effect(F["amount-is"](target, n), False)
-        a.add_effect(F["amount-is"](target, m), True)
+            a.add_decrease_effect(F["amount"](t), 1)
+        return
+    n, m = a.parameter("n"), a.parameter("m")
+    a.add_precondition(F["amount-is"](t, n))
+    if up:
+        a.add_precondition(F["succ"](n, m))
+        a.add_precondition(F["within"](t, m))
+    else:
+        a.add_precondition(F["succ"](m, n))
+    a.add_effect(F["amount-is"](t, n), False)
+    a.add_effect(F["amount-is"](t, m), True)
 
-    def take(a: InstantaneousAction, o, d) -> None:
-        a.add_precondition(F["robot-at"](d))
-        a.add_precondition(F["at-desk"](o, d))
-        a.add_precondition(F["hand-empty"]())
-        a.add_effect(F["hand-empty"](), False)
-        a.add_effect(F["holding"](o), True)
-        a.add_effect(F["at-desk"](o, d), False)
 
-    def put(a: InstantaneousAction, o, d) -> None:
-        a.add_precondition(F["robot-at"](d))
-        a.add_precondition(F["holding"](o))
-        a.add_effect(F["holding"](o), False)
-        a.add_effect(F["hand-empty"](), True)
-        a.add_effect(F["at-desk"](o, d), True)
+def _action(spec: Action, T: Mapping[str, Type], F: Mapping[str, Fluent], numeric: bool) -> InstantaneousAction:
+    """One entry of ``knoxel.planning.actions.ACTIONS`` as an action of this form."""
+    params = dict(spec.params)
+    if spec.counted and not numeric:
+        params |= {"n": "count", "m": "count"}
+    a = ups.InstantaneousAction(spec.name, **{k: T[v] for k, v in params.items()})
+    prelude = {"pick": TAKE, "place": PUT}.get(spec.kind, {"pre": (), "eff": ()})
+    for text in (*prelude["pre"], *spec.pre):
+        atom, value = _literal(a, F, text)
+        a.add_precondition(atom if value else ups.Not(atom))
+    for text in (*prelude["eff"], *spec.eff):
+        a.add_effect(*_literal(a, F, text))
+    if spec.capacity is not None:
+        _capacity(a, F, spec.capacity[0], spec.capacity[1] > 0, numeric)
+    return a
 
-    a = action("move", **{"from": "desk", "to": "desk"})
-    a.add_precondition(F["robot-at"](a.parameter("from")))
-    a.add_precondition(ups.Not(ups.Equals(a.parameter("from"), a.parameter("to"))))
-    a.add_effect(F["robot-at"](a.parameter("from")), False)
-    a.add_effect(F["robot-at"](a.parameter("to")), True)
 
-    a = action("pick", o="block", d="desk")
-    o, d = a.parameter("o"), a.parameter("d")
-    take(a, o, d)
-    a.add_precondition(F["on-desk"](o))
-    a.add_precondition(F["clear"](o))
-    a.add_effect(F["on-desk"](o), False)
-
-    a = action("unstack", counted=True, o="block", b="block", d="desk")
-    o, t, d = a.parameter("o"), a.parameter("b"), a.parameter("d")
-    take(a, o, d)
-    a.add_precondition(F["on"](o, t))
-    a.add_precondition(F["clear"](o))
-    a.add_effect(F["on"](o, t), False)
-    a.add_effect(F["clear"](t), True)
-    form(a, t, up=False)
-
-    a = action("pick-from-pallet", counted=True, o="block", p="pallet", d="desk")
-    o, p, d = a.parameter("o"), a.parameter("p"), a.parameter("d")
-    take(a, o, d)
-    a.add_precondition(F["in"](o, p))
-    a.add_effect(F["in"](o, p), False)
-    a.add_effect(F["clear"](o), True)
-    form(a, p, up=False)
-
-    a = action("pick-from-place", counted=True, o="block", pl="place", d="desk")
-    o, pl, d = a.parameter("o"), a.parameter("pl"), a.parameter("d")
-    take(a, o, d)
-    a.add_precondition(F["at"](o, pl))
-    a.add_precondition(F["clear"](o))
-    a.add_effect(F["at"](o, pl), False)
-    form(a, pl, up=False)
-
-    a = action("place-on", counted=True, o="block", b="block", d="desk")
-    o, t, d = a.parameter("o"), a.parameter("b"), a.parameter("d")
-    put(a, o, d)
-    a.add_precondition(F["at-desk"](t, d))
-    a.add_precondition(F["clear"](t))
-    a.add_effect(F["clear"](t), False)
-    a.add_effect(F["on"](o, t), True)
-    form(a, t, up=True)
-
-    a = action("place-in", counted=True, o="block", p="pallet", d="desk")
-    o, p, d = a.parameter("o"), a.parameter("p"), a.parameter("d")
-    put(a, o, d)
-    a.add_precondition(F["at-desk"](p, d))
-    a.add_effect(F["in"](o, p), True)
-    a.add_effect(F["clear"](o), False)
-    form(a, p, up=True)
-
-    a = action("place-on-desk", o="block", d="desk")
-    o, d = a.parameter("o"), a.parameter("d")
-    put(a, o, d)
-    a.add_effect(F["on-desk"](o), True)
-
-    a = action("place-at", counted=True, o="block", pl="place", d="desk")
-    o, pl, d = a.parameter("o"), a.parameter("pl"), a.parameter("d")
-    put(a, o, d)
-    a.add_precondition(F["at-desk"](pl, d))
-    a.add_effect(F["at"](o, pl), True)
-    form(a, pl, up=True)
-
-    return WorldModel(numeric=numeric, costs=costs, types=T, fluents=F, actions=A, arity=arity)
+def build_model(costs: ActionCosts | None = None, numeric: bool = True) -> WorldModel:
+    """Build the world model; ``numeric=False`` gives the counting form (see module doc)."""
+    T = _types(numeric)
+    F = _fluents(T, numeric)
+    A = {spec.name: _action(spec, T, F, numeric) for spec in ACTIONS}
+    return WorldModel(numeric=numeric, costs=costs or ActionCosts(), types=T, fluents=F, actions=A,
+                      arity={spec.name: spec.arity for spec in ACTIONS})
 
 
 def count_object(i: int) -> str:
@@ -295,11 +232,6 @@ def new_problem(model: WorldModel, name: str, actions: Iterable[str] | None = No
     costs = {a: c for a, c in model.action_costs().items() if a.name in added}
     problem.add_quality_metric(ups.MinimizeActionCosts(costs))
     return problem
-
-
-# The actions that form and break each relation.
-FORMING_ACTION = {"on": "place-on", "in": "place-in", "at": "place-at"}
-BREAKING_ACTION = {"on": "unstack", "in": "pick-from-pallet", "at": "pick-from-place"}
 
 
 def relevant_actions(model: WorldModel, goal_relations: Iterable[str], initial_relations: Iterable[str]) -> list[str]:

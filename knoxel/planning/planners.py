@@ -47,7 +47,7 @@ from unified_planning.engines import PlanGenerationResultStatus as Status
 from unified_planning.plans import ActionInstance, SequentialPlan
 
 from knoxel.planning.committed import commit
-from knoxel.planning.domain import ACTION_KIND
+from knoxel.planning.actions import BY_NAME
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.goals import grounded
 from knoxel.planning.params import PlanningParams
@@ -282,53 +282,72 @@ def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFr
     if false:
         raise PlanningError(false, "no object satisfies the target properties for every source object: the goal is false in every state")
 
+    fallback = _fallback(params)
+    failures: list[str] = []
+    table, proven = _plan_first(task, params, failures)
+    if table is not None:
+        return table
+    if fallback and not proven:
+        table = _plan_fallback(task, fallback, params.timeout, failures)
+        if table is not None:
+            return table
+    culprit_planner = fallback if fallback and not proven else planner
+    culprits, why = _culprits(task, culprit_planner, params.diagnosis_timeout)
+    raise PlanningError(culprits, f"{'; '.join(failures)}; {why}")
+
+
+def _plan_first(task: PlanningTask, params: PlanningParams, failures: list[str]) -> tuple[pd.DataFrame | None, bool]:
+    """(the configured planner's plan or None, whether it proved the goal unsolvable); why not into ``failures``."""
+    planner = params.planner
     spec = PLANNERS[planner]
     fallback = _fallback(params)
     budget = min(params.optimal_budget, params.timeout) if fallback else params.timeout
-    failures: list[str] = []
-    if first_planner(task, params) == planner:
-        cpu = bool(fallback) and spec.cpu_budget  # the budget is CPU seconds; timeout stays the wall limit
-        wall = params.timeout if cpu else budget
-        attempt = _run(task, planner, wall, cpu_budget=budget if cpu else None)
+    if first_planner(task, params) != planner:
+        if budget <= 0:
+            failures.append(f"{planner} not run (optimal_budget 0)")
+        else:
+            failures.append(f"{planner} not run ({ground_actions(task)} ground actions > optimal_size_limit "
+                            f"{params.optimal_size_limit})")
+        return None, False
+    cpu = bool(fallback) and spec.cpu_budget  # the budget is CPU seconds; timeout stays the wall limit
+    wall = params.timeout if cpu else budget
+    attempt = _run(task, planner, wall, cpu_budget=budget if cpu else None)
+    if attempt.plan is not None:
+        ok, reason = _valid(task, attempt.plan)
+        if not ok:
+            raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {reason}")
+        return plan_table(task, attempt.plan, planner, attempt.seconds, optimal=spec.optimal), False
+    if cpu and attempt.status == Status.TIMEOUT and SEARCH_OUT_OF_TIME in attempt.log:
+        failures.append(f"{planner} used up its CPU budget of {math.ceil(budget)} s (optimal_budget) after "
+                        f"{attempt.seconds:.1f} s wall")
+    else:
+        failures.append(_reason(attempt.status, planner, wall))
+    # a proof: no other planner will find a plan
+    return None, attempt.status in UNSOLVABLE
+
+
+def _plan_fallback(task: PlanningTask, fallback: str, timeout: float, failures: list[str]) -> pd.DataFrame | None:
+    """The fallback planner's plan, of the committed goal first, then the real one; why not into ``failures``."""
+    spent = 0.0
+    for run, what in ((_run_committed, "on the committed goal"), (_run, "")):
+        attempt = run(task, fallback, timeout)
+        if attempt is None:
+            continue
+        spent += attempt.seconds
         if attempt.plan is not None:
             ok, reason = _valid(task, attempt.plan)
-            if not ok:
-                raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {reason}")
-            return plan_table(task, attempt.plan, planner, attempt.seconds, optimal=spec.optimal)
-        if cpu and attempt.status == Status.TIMEOUT and SEARCH_OUT_OF_TIME in attempt.log:
-            failures.append(f"{planner} used up its CPU budget of {math.ceil(budget)} s (optimal_budget) after "
-                            f"{attempt.seconds:.1f} s wall")
+            if ok:
+                return plan_table(task, attempt.plan, fallback, spent, optimal=False)
+            failures.append(f"{fallback} {what} returned a plan that does not validate: {reason}".replace("  ", " "))
         else:
-            failures.append(_reason(attempt.status, planner, wall))
-        if attempt.status in UNSOLVABLE:
-            fallback = None  # a proof: no other planner will find a plan
-    elif budget <= 0:
-        failures.append(f"{planner} not run (optimal_budget 0)")
-    else:
-        failures.append(f"{planner} not run ({ground_actions(task)} ground actions > optimal_size_limit "
-                        f"{params.optimal_size_limit})")
-    if fallback:
-        spent = 0.0
-        for run, what in ((_run_committed, "on the committed goal"), (_run, "")):
-            attempt = run(task, fallback, params.timeout)
-            if attempt is None:
-                continue
-            spent += attempt.seconds
-            if attempt.plan is not None:
-                ok, reason = _valid(task, attempt.plan)
-                if ok:
-                    return plan_table(task, attempt.plan, fallback, spent, optimal=False)
-                failures.append(f"{fallback} {what} returned a plan that does not validate: {reason}".replace("  ", " "))
-            else:
-                failures.append(f"{_reason(attempt.status, fallback, params.timeout)} {what}".strip())
-    culprits, why = _culprits(task, fallback or planner, params.diagnosis_timeout)
-    raise PlanningError(culprits, f"{'; '.join(failures)}; {why}")
+            failures.append(f"{_reason(attempt.status, fallback, timeout)} {what}".strip())
+    return None
 
 
 def plan_table(task: PlanningTask, plan: SequentialPlan, planner: str, seconds: float, optimal: bool) -> pd.DataFrame:
     costs = task.params.costs.model_dump()
     rows = [dict(step=i, action=ai.action.name, arguments=[str(p.object().name) for p in ai.actual_parameters],
-                 cost=float(costs[ACTION_KIND[ai.action.name]]), planner=planner, planning_time=float(seconds),
+                 cost=float(costs[BY_NAME[ai.action.name].kind]), planner=planner, planning_time=float(seconds),
                  optimal=bool(optimal))
             for i, ai in enumerate(plan.actions)]
     return pd.DataFrame(rows, columns=["step", "action", "arguments", "cost", "planner", "planning_time", "optimal"])
