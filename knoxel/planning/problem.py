@@ -24,7 +24,7 @@ from knoxel.planning.domain import (PROPERTIES, RELATIONS, WorldModel, count_obj
                                     with_supertypes)
 from knoxel.relations import AT_CONTEXT, classify, relation_features
 
-# A block holds one object on top; a named place holds one object (DESIGN.md).
+# A block holds one object on top; a named place holds one object (docs/design/planners.md).
 BLOCK_CAPACITY = 1
 PLACE_CAPACITY = 1
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
@@ -101,6 +101,24 @@ def perceive_state(
     desk gets one place object per entry, holding one object.
     """
     places = tuple((float(p[0]), float(p[1])) for p in places)
+    reserved = reserved_names()
+    desks, origins = _desks(scene, robot_desk, desk_origins, places, reserved)
+    ids = _object_ids(scene, reserved)
+    things = _things(scene, ids)
+    pos = scene[["x", "y", "z"]].to_numpy(float)
+    ext = scene[["size_x", "size_y", "size_z"]].to_numpy(float)
+    relations = _supports(things, pos, ext)
+    things += _place_things(things, pos, origins, desks, places, relations)
+    names_all = [t.name for t in things]
+    if len(set(n.lower() for n in names_all)) != len(names_all):
+        raise ValueError("a place object name collides with an object id")
+    return WorldState(robot_desk=robot_desk, desks=desks, things=tuple(things),
+                      relations=frozenset(relations), places=places)
+
+
+def _desks(scene: pd.DataFrame, robot_desk: str, desk_origins: Mapping[str, Sequence[float]] | None,
+           places: tuple, reserved: set[str]) -> tuple[tuple[str, ...], dict[str, np.ndarray]]:
+    """(desk ids, desk id -> origin xy) of ``perceive_state``'s arguments, checked."""
     if desk_origins is None:
         if places:
             raise ValueError("named places need desk_origins (desk id -> origin x, y)")
@@ -109,7 +127,6 @@ def perceive_state(
     else:
         desks = tuple(desk_origins)
         origins = {d: np.asarray(xy, float)[:2] for d, xy in desk_origins.items()}
-    reserved = reserved_names()
     for d in desks:
         _check_name(d, "desk id")
         if d.lower() in reserved:
@@ -119,71 +136,81 @@ def perceive_state(
     unknown = sorted(set(scene["desk"].astype(str)) - set(desks))
     if unknown:
         raise ValueError(f"scene objects stand at unknown desks {unknown}")
+    return desks, origins
 
+
+def _object_ids(scene: pd.DataFrame, reserved: set[str]) -> list[str]:
+    """The scene's object ids, checked to be PDDL names distinct from the model's and each other."""
     ids = [_check_name(str(i), "object id") for i in scene["object_id"]]
     clash = sorted(i for i in ids if i.lower() in reserved or i.lower().startswith("count-"))
     if clash:
         raise ValueError(f"object ids {clash} are names of the PDDL model")
     if len(set(i.lower() for i in ids)) != len(ids):
         raise ValueError("object ids must be unique (PDDL names ignore case)")
-    colours = ground_colour(scene[["r", "g", "b"]].to_numpy(float)) if len(scene) else []
-    pos = scene[["x", "y", "z"]].to_numpy(float)
-    ext = scene[["size_x", "size_y", "size_z"]].to_numpy(float)
-    shapes = scene["shape"].astype(str).tolist()
-    desk_of = scene["desk"].astype(str).tolist()
-    is_pallet = np.array([s == "pallet" for s in shapes], bool)
+    return ids
 
+
+def _things(scene: pd.DataFrame, ids: list[str]) -> list[Thing]:
+    """One block or pallet per scene row, its colour grounded from the perceived RGB."""
+    colours = ground_colour(scene[["r", "g", "b"]].to_numpy(float)) if len(scene) else []
     things: list[Thing] = []
     for k, row in enumerate(scene.itertuples(index=False)):
-        pallet = bool(is_pallet[k])
+        shape = str(row.shape)
+        pallet = shape == "pallet"
         cap = row.capacity
         things.append(Thing(
-            name=ids[k], kind="pallet" if pallet else "block", desk=desk_of[k],
-            properties={"color": colours[k], "shape": shapes[k], "instance_of": str(row.instance_of)},
+            name=ids[k], kind="pallet" if pallet else "block", desk=str(row.desk),
+            properties={"color": colours[k], "shape": shape, "instance_of": str(row.instance_of)},
             capacity=int(cap) if pallet and pd.notna(cap) else BLOCK_CAPACITY,
         ))
+    return things
 
-    # Support of each block: the nearest prototype member among same-desk targets, with "on"
-    # only for block targets and "in" only for pallets.
+
+def _supports(things: list[Thing], pos: np.ndarray, ext: np.ndarray) -> set[tuple[str, str, str]]:
+    """The support of each block: the nearest prototype member among same-desk targets, with "on"
+    only for block targets and "in" only for pallets."""
     relations: set[tuple[str, str, str]] = set()
     n = len(things)
-    if n > 1:
-        si, ti = np.where(~np.eye(n, dtype=bool))
-        feats = relation_features(pos[si], ext[si], pos[ti], ext[ti])
-        names, dist = classify(feats)
-        best: dict[int, tuple[float, str, int]] = {}
-        for s, t, rel, dd in zip(si, ti, names, dist):
-            if rel is None or is_pallet[s] or desk_of[s] != desk_of[t]:
-                continue
-            if (rel == "in") != bool(is_pallet[t]):
-                continue
-            if s not in best or dd < best[s][0]:
-                best[s] = (float(dd), rel, int(t))
-        for s, (_, rel, t) in best.items():
-            relations.add((rel, ids[s], ids[t]))
+    if n <= 1:
+        return relations
+    is_pallet = [t.kind == "pallet" for t in things]
+    si, ti = np.where(~np.eye(n, dtype=bool))
+    feats = relation_features(pos[si], ext[si], pos[ti], ext[ti])
+    names, dist = classify(feats)
+    best: dict[int, tuple[float, str, int]] = {}
+    for s, t, rel, dd in zip(si, ti, names, dist):
+        if rel is None or is_pallet[s] or things[s].desk != things[t].desk:
+            continue
+        if (rel == "in") != is_pallet[t]:
+            continue
+        if s not in best or dd < best[s][0]:
+            best[s] = (float(dd), rel, int(t))
+    for s, (_, rel, t) in best.items():
+        relations.add((rel, things[s].name, things[t].name))
+    return relations
 
-    # Named places: one per desk and place; a block standing on the desk top there is "at" it.
-    semi = np.array([AT_CONTEXT.domain.dims.index(d) for d in ("dx", "dy")])
-    axes = _semi_axes(AT_CONTEXT)[semi]
+
+def _place_things(objects: list[Thing], pos: np.ndarray, origins: Mapping[str, np.ndarray], desks: tuple[str, ...],
+                  places: tuple, relations: set[tuple[str, str, str]]) -> list[Thing]:
+    """Named places, one per desk and place; a block standing on the desk top there is "at" it
+    (added to ``relations``)."""
+    axes = _semi_axes(AT_CONTEXT)[np.array([AT_CONTEXT.domain.dims.index(d) for d in ("dx", "dy")])]
     supported = {x for _, x, _ in relations}
+    out: list[Thing] = []
     for d in desks:
         for xy in places:
             const = place_constant(xy)
             name = _check_name(f"{d}_{const}", "place")
-            things.append(Thing(name=name, kind="place", desk=d, properties={"place": const}, capacity=PLACE_CAPACITY))
-            for k in range(n):
-                if is_pallet[k] or desk_of[k] != d or ids[k] in supported:
+            out.append(Thing(name=name, kind="place", desk=d, properties={"place": const}, capacity=PLACE_CAPACITY))
+            for k, obj in enumerate(objects):
+                if obj.kind == "pallet" or obj.desk != d or obj.name in supported:
                     continue
                 rel_xy = pos[k, :2] - origins[d] - np.asarray(xy)
                 if float(np.sqrt(np.sum((rel_xy / axes) ** 2))) <= 1.0:
-                    relations.add(("at", ids[k], name))
-                    supported.add(ids[k])
+                    relations.add(("at", obj.name, name))
+                    supported.add(obj.name)
                     break
-    names_all = [t.name for t in things]
-    if len(set(n.lower() for n in names_all)) != len(names_all):
-        raise ValueError("a place object name collides with an object id")
-    return WorldState(robot_desk=robot_desk, desks=desks, things=tuple(things),
-                      relations=frozenset(relations), places=places)
+    return out
 
 
 def _semi_axes(context) -> np.ndarray:
