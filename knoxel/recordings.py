@@ -174,46 +174,74 @@ def read_frames(path: str | Path) -> pd.DataFrame:
 def check_frames(raw: pd.DataFrame, recording: Recording, path: str | Path, objects_path: str | Path) -> pd.DataFrame:
     """The frames as a valid ``schemas.Frames`` table, or RecordingError naming row and column.
 
-    Checked: exactly the frames columns; no empty/NaN value; numbers where numbers belong
-    (demo and frame whole numbers >= 0, time >= 0 s, finite positions); every demonstration of
-    the frames declared in the objects file and every declared one present; every object
-    declared for its demonstration; no object twice in one frame; per object, frame and time
-    increase from row to row. Rows are returned ordered by (demo, frame), stably.
+    Checked by the pandera schemas of ``schemas.recordings``: exactly the frames columns; no
+    empty/NaN value; numbers where numbers belong (demo and frame whole numbers >= 0, time >= 0 s,
+    finite positions); no object twice in one frame; per object, frame and time increase from row
+    to row. Checked here against the objects file: every demonstration of the frames declared in
+    it and every declared one present; every object declared for its demonstration. Rows are
+    returned ordered by (demo, frame), stably.
     """
     path = Path(path)
-    wanted = ", ".join(FRAME_COLUMNS)
-    for c in FRAME_COLUMNS:
-        if c not in raw.columns:
-            raise RecordingError(path, f"column {c}", f"missing (the frames columns are {wanted})")
-    extra = [str(c) for c in raw.columns if c not in FRAME_COLUMNS]
-    if extra:
-        raise RecordingError(path, f"column {extra[0]}", f"unknown column (the frames columns are {wanted})")
-    if raw.empty:
-        raise RecordingError(path, "(file)", "no rows")
-    df = raw[FRAME_COLUMNS].reset_index(drop=True)
-    for c in FRAME_COLUMNS:
-        missing = df[c].isna().to_numpy(copy=True)
-        if c == "object_id":
-            missing = missing | (df[c].astype(str).str.strip() == "").to_numpy()
-        if missing.any():
-            i = int(np.argmax(missing))
-            raise RecordingError(path, f"{_row_label(path, i)}, column {c}", "empty or NaN value")
+    df = raw.reset_index(drop=True)
+    _check_raw(df, path)
     out = pd.DataFrame({"object_id": df["object_id"].astype(str).str.strip()})
     for c in ("demo", "frame", "time", "x", "y", "z"):
         values = pd.to_numeric(df[c], errors="coerce").astype(float)
-        bad = ~np.isfinite(values.to_numpy())
-        if c in ("demo", "frame"):
-            bad |= (values.to_numpy() % 1 != 0) | (values.to_numpy() < 0)
-        elif c == "time":
-            bad |= values.to_numpy() < 0
-        if bad.any():
-            i = int(np.argmax(bad))
-            need = {"demo": "a whole number >= 0", "frame": "a whole number >= 0",
-                    "time": "a number of seconds >= 0"}.get(c, "a finite number (m)")
-            raise RecordingError(path, f"{_row_label(path, i)}, column {c}", f"{df[c].iloc[i]!r} is not {need}")
         out[c] = values.astype("int64") if c in ("demo", "frame") else values
     out = out[FRAME_COLUMNS]
+    _check_declared(out, recording, path, objects_path)
+    _check_tracks(out, path)
+    out = out.sort_values(["demo", "frame"], kind="stable").reset_index(drop=True)
+    try:
+        from knoxel.schemas import Frames
 
+        return Frames.validate(out)
+    except Exception as e:  # noqa: BLE001 - pandera's message, first line
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        raise RecordingError(path, "(table)", f"does not match schema frames: {first}") from None
+
+
+def _failures(schema, df: pd.DataFrame) -> pd.DataFrame:
+    """pandera's failure cases of ``df`` (column, check, failure_case, index), none when valid."""
+    import pandera.errors
+
+    try:
+        schema.validate(df, lazy=True)
+    except pandera.errors.SchemaErrors as e:
+        return e.failure_cases
+    return pd.DataFrame(columns=["column", "check", "failure_case", "index"])
+
+
+def _check_raw(df: pd.DataFrame, path: Path) -> None:
+    """The raw table against ``schemas.recordings.RecordedFrames``: the first fault, by column then row."""
+    from knoxel.schemas.recordings import NEEDS, RecordedFrames
+
+    fails = _failures(RecordedFrames, df)
+    wanted = ", ".join(FRAME_COLUMNS)
+    absent = set(fails.loc[fails["check"] == "column_in_dataframe", "failure_case"])
+    for c in FRAME_COLUMNS:
+        if c in absent:
+            raise RecordingError(path, f"column {c}", f"missing (the frames columns are {wanted})")
+    unknown = set(fails.loc[fails["check"] == "column_in_schema", "failure_case"].astype(str))
+    for c in (str(c) for c in df.columns):
+        if c in unknown:
+            raise RecordingError(path, f"column {c}", f"unknown column (the frames columns are {wanted})")
+    if df.empty:
+        raise RecordingError(path, "(file)", "no rows")
+    fails = fails[fails["index"].notna()]
+    if fails.empty:
+        return
+    empty = fails["check"].isin(["not_nullable", "not empty"])
+    order = fails.assign(later=~empty, col=fails["column"].map(FRAME_COLUMNS.index), row=fails["index"].astype(int))
+    first = order.sort_values(["later", "col", "row"]).iloc[0]  # empty cells first, then values
+    c, i = str(first["column"]), int(first["row"])
+    if not first["later"]:
+        raise RecordingError(path, f"{_row_label(path, i)}, column {c}", "empty or NaN value")
+    raise RecordingError(path, f"{_row_label(path, i)}, column {c}", f"{df[c].iloc[i]!r} is not {NEEDS[first['check']]}")
+
+
+def _check_declared(out: pd.DataFrame, recording: Recording, path: Path, objects_path: str | Path) -> None:
+    """Every demonstration and object of the frames is declared in the objects file, and every declared demo has frames."""
     declared = {i: {o.id for o in d.objects} for i, d in enumerate(recording.demonstrations)}
     n = len(recording.demonstrations)
     demos = out["demo"].to_numpy()
@@ -231,31 +259,29 @@ def check_frames(raw: pd.DataFrame, recording: Recording, path: str | Path, obje
         raise RecordingError(path, f"{_row_label(path, i)}, column object_id",
                              f"object {out['object_id'].iloc[i]!r} of demo {demos[i]} is not declared in "
                              f"{objects_path} (demonstrations[{demos[i]}].objects)")
-    dup = out.duplicated(["demo", "frame", "object_id"]).to_numpy()
-    if dup.any():
-        i = int(np.argmax(dup))
-        raise RecordingError(path, f"{_row_label(path, i)}",
-                             f"object {out['object_id'].iloc[i]!r} appears twice in frame {out['frame'].iloc[i]} "
-                             f"of demo {demos[i]}")
-    g = out.groupby(["demo", "object_id"], sort=False)
-    for c in ("frame", "time"):
-        step = g[c].diff().to_numpy()
-        bad = step <= 0  # NaN (the first row of each object) compares False
-        if bad.any():
-            i = int(np.argmax(bad))
-            prev = out[c].iloc[i] - step[i]
-            unit = " s" if c == "time" else ""
-            raise RecordingError(path, f"{_row_label(path, i)}, column {c}",
-                                 f"{c} of object {out['object_id'].iloc[i]!r} (demo {demos[i]}) does not increase: "
-                                 f"{out[c].iloc[i]:g}{unit} after {prev:g}{unit}")
-    out = out.sort_values(["demo", "frame"], kind="stable").reset_index(drop=True)
-    try:
-        from knoxel.schemas import Frames
 
-        return Frames.validate(out)
-    except Exception as e:  # noqa: BLE001 - pandera's message, first line
-        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
-        raise RecordingError(path, "(table)", f"does not match schema frames: {first}") from None
+
+def _check_tracks(out: pd.DataFrame, path: Path) -> None:
+    """The typed table against ``schemas.recordings.Tracks``: no object twice in a frame; frame, then time, increase."""
+    from knoxel.schemas.recordings import Tracks
+
+    fails = _failures(Tracks, out)
+    fails = fails[fails["index"].notna()]
+    for check in ("multiple_fields_uniqueness", "frame increases", "time increases"):
+        rows = fails.loc[fails["check"] == check, "index"]
+        if rows.empty:
+            continue
+        i = int(rows.astype(int).min())
+        oid, demo = out["object_id"].iloc[i], out["demo"].iloc[i]
+        if check == "multiple_fields_uniqueness":
+            raise RecordingError(path, f"{_row_label(path, i)}",
+                                 f"object {oid!r} appears twice in frame {out['frame'].iloc[i]} of demo {demo}")
+        c = check.split()[0]
+        prev = out.groupby(["demo", "object_id"], sort=False)[c].shift().iloc[i]
+        unit = " s" if c == "time" else ""
+        raise RecordingError(path, f"{_row_label(path, i)}, column {c}",
+                             f"{c} of object {oid!r} (demo {demo}) does not increase: "
+                             f"{out[c].iloc[i]:g}{unit} after {prev:g}{unit}")
 
 
 # ---------------------------------------------------------------------------------- import
