@@ -1,65 +1,8 @@
-"""From camera frames to object manipulation units and key frames (paper sections 4.3, 4.5).
+"""From camera frames to object manipulation units (OMUs) and key frames (paper sections 4.3, 4.5).
 
-Pipeline, per demonstration and object:
-
-1. **Frame skipping.** The camera's frames are thinned to ``target_fps`` (5 Hz, as in the
-   paper) by keeping every ``round(fps / target_fps)``-th frame.
-2. **Raw speed.** Norm of the backward finite differences of the kept positions (the noisy
-   curve of the paper's figure 3).
-3. **LWR smoothing.** Each position coordinate is smoothed with locally weighted linear
-   regression (``statsmodels``' ``lowess``); the smoothed velocity is the time derivative of
-   the smoothed positions (``np.gradient``), the smoothed speed its norm. Motion frames are
-   those whose smoothed speed exceeds ``speed_threshold``.
-4. **OMUs.** Per object, a run of motion is a stretch of frames whose smoothed speed is above
-   ``rest_speed``, stretches less than ``merge_gap_s`` apart bridged (the pauses inside one
-   pick-and-place), that contains at least one frame above the threshold (hysteresis): it is
-   triggered by clear motion and ends when the object has come to rest, not when it slows
-   down for a slow final set-down after a fast carry. Runs spanning less than
-   ``min_omu_s`` or with a net displacement below ``min_displacement`` are noise. A run of
-   another object lying mostly inside a bigger one (an object nudged while another is set
-   on it) belongs to it, and the OMU lasts until that run ends too; runs of different objects
-   that merely overlap (one picked up while another is still being set down) stay separate
-   OMUs. The source is the object that travelled furthest (integral of its smoothed speed).
-   An object that stops *unsupported in mid-air* has not come to rest (a carry paused while
-   the robot's base repositions): given the objects' extents, runs of one object are also
-   bridged over a pause of any length during which it hung in the air (``airborne``: its
-   bottom above the lowest start level and on no other object's top or inside it), so such
-   a pause never splits one manipulation into several OMUs.
-5. **Key frames.** The key frame of an OMU is the first kept frame after its last motion
-   frame. Every object's position is averaged over ``n_average`` full-rate frames from the
-   key frame on (never reaching into the next OMU).
-6. **Noise adaptation** (``noise_adaptive``, on by default). The camera's noise is measured in
-   the recording (``estimate_noise``: robust second differences of consecutive frames). Up to
-   ``noise_reference_sigma`` (0.006 m) nothing changes; above it ``adapted`` averages the
-   skipped full-rate frames into each kept frame, widens the LWR window and averages key frame
-   positions over more frames, so the smoothed noise returns to the level the thresholds were
-   set for (see ``docs/benchmarks.md``: 10/10 up to sigma = 0.03 m instead of 0.01 m).
-
-Why the paper's 0.07 m/s threshold needs smoothing, and why positions (not speeds) are
-smoothed. With position noise sigma per axis (eq. 2) and a frame interval dt = 1/5 s, a raw
-velocity component has noise sd ``s = sqrt(2) * sigma / dt``; the raw speed of a still object
-is chi-distributed with 3 degrees of freedom, mean ``1.596 s``, rms ``sqrt(3) s``:
-
-* sigma = 0.0033 m (the paper's): s = 0.023 m/s, mean noise speed 0.037 m/s, ~3 % of the
-  frames of a still object above 0.07 m/s: the threshold alone does not work;
-* sigma = 0.006 m (a worse camera): s = 0.042 m/s, mean noise speed 0.068 m/s: the noise floor
-  *is* the threshold. Smoothing the speed magnitude cannot help there, since averaging a
-  non-negative quantity keeps its mean.
-
-Smoothing the zero-mean positions instead removes the floor itself: the derivative of a local
-linear fit over a window of W seconds is a least-squares slope, whose sd falls like
-``sigma * sqrt(12 / fps) / W**1.5`` (successive differences are anti-correlated and
-telescope), far faster than 1/sqrt(n), and it stays well determined at the start and end of a
-demonstration, where a smoothed *velocity* series would be a noisy one-sided extrapolation.
-The default window of 1.2 s (7 kept frames at 5 Hz, 3 either side; tricube weights make the
-outermost two 0) gives a still object a smoothed noise speed of mean ~0.006 m/s (max ~0.017
-over a demonstration) at the paper's settings and mean ~0.010 m/s (max ~0.03) at sigma =
-0.006 m with a 15 fps camera: the threshold is more than 10 sd of a smoothed component away,
-and ``rest_speed`` (0.035 m/s) still sits above the worst noise. A carried object at a
-0.25 m/s peak keeps ~0.22 m/s after smoothing. The window is short against the 1.5 s rest
-between demonstration steps plus the robot's approach, and it bridges the short pauses inside
-a step. ``lowess`` runs without robustness iterations: the noise is Gaussian, and robust
-reweighting would treat the onset of a motion as outliers.
+Per demonstration and object: frames thinned to ``target_fps``, positions smoothed by LWR, runs of
+motion merged into OMUs, a key frame after each, with the camera's noise measured and adapted to.
+The method, and why positions (not speeds) are smoothed: docs/design/keyframes.md.
 """
 
 from __future__ import annotations

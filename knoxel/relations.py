@@ -1,21 +1,8 @@
 """Spatial relations between a source and a target object (sections 4.7, 4.8, 5.2).
 
-One place computes the relation dimensions of a (source, target) pair, and one place holds
-the relation prototypes. The learner uses them on knoxels, the planner's initial state and
-the outcome check use them on perceived scenes, so "on" means the same thing everywhere.
-
-Relation dimensions (see ``schemas.knoxels``):
-- dx, dy, dz: source centre minus target centre (m);
-- gap_z: source bottom minus target top (m): 0 when resting on it;
-- ix, iy, iz: the fraction of the source's extent that overlaps the target's, per axis.
-
-Relation domains: each prototype lives in its own domain with its own context.
-- ``on``: (dx, dy, gap_z), centred at 0; x and y weighted less than the gap in z, so the
-  region is a flat hyper-ellipsoid (section 4.8).
-- ``in``: (ix, iy, iz), centred at full overlap; an object resting in a pallet overlaps the
-  pallet's footprint fully and most of its walls' height, one resting on a block does not.
-- ``at``: (dx, dy, dz) relative to the workdesk origin, the domain of absolute-position
-  concepts. It has no prototype: a cluster there is always kept (section 4.8).
+The one place that computes the relation dimensions of a (source, target) pair and holds the
+relation prototypes (``on``, ``in``; ``at`` has none), so "on" means the same thing to the
+learner, the planner's initial state and the outcome check. The method: docs/design/relations.md.
 """
 
 from __future__ import annotations

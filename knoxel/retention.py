@@ -133,26 +133,32 @@ def plan_gc(store: Store, keep: int, now: float | None = None) -> GcPlan:
     for f in runs[:-keep]:
         plan.removals.append(Removal("run", f, _size(f), f"run record {f.name}"))
 
-    # debris: reserved version folders without a manifest, dead staging, temporary run records
+    plan.removals.extend(_debris(store, names, now))
+    return plan
+
+
+def _debris(store: Store, names: list[str], now: float) -> list[Removal]:
+    """Debris: reserved version folders without a manifest, dead staging, temporary run records."""
+    out: list[Removal] = []
     for n in names:
         adir = store.artifact_dir(n)
         if not adir.is_dir():
             continue
         for d in sorted(adir.iterdir()):
             if d.is_dir() and not (d / MANIFEST).is_file() and _age(d, now) > DEBRIS_AGE:
-                plan.removals.append(Removal("debris", d, _size(d), f"{n}: reserved version {d.name} without a manifest"))
+                out.append(Removal("debris", d, _size(d), f"{n}: reserved version {d.name} without a manifest"))
     staging = store.root / STAGING
     if staging.is_dir():
         for d in sorted(staging.iterdir()):
             why = staging_is_dead(d, now) if d.is_dir() else None
             if why:
-                plan.removals.append(Removal("debris", d, _size(d), f"staging {d.name}: {why}"))
+                out.append(Removal("debris", d, _size(d), f"staging {d.name}: {why}"))
     rdir = store.root / RUNS
     if rdir.is_dir():
         for f in sorted(rdir.glob(".*.tmp")):
             if _age(f, now) > DEBRIS_AGE:
-                plan.removals.append(Removal("debris", f, _size(f), f"unfinished run record {f.name}"))
-    return plan
+                out.append(Removal("debris", f, _size(f), f"unfinished run record {f.name}"))
+    return out
 
 
 def apply_gc(store: Store, plan: GcPlan) -> list[Removal]:

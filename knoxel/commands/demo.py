@@ -148,6 +148,93 @@ def _report(scenario: Path, spec, finished: Finished) -> None:
     _check_goal(spec, finished)  # after the summary, so a scenario that missed its goal is shown, then fails
 
 
+def _say(scenario: Path, line: str) -> None:
+    from knoxel.cli import err
+
+    named = line if line.startswith(str(scenario)) else f"{scenario}: {line}"  # input errors name their file
+    err.print(f"knoxel: {named}", markup=False, highlight=False, soft_wrap=True)
+
+
+def _checked_all(scenarios: list[Path], debug: bool) -> list[tuple]:
+    """(path, checked path, loaded scenario) of every scenario; exit 2 after naming every bad one."""
+    from knoxel.cli import _checked_scenario, line_and_code
+
+    checked, bad = [], 0
+    for scenario in scenarios:
+        try:
+            checked.append((scenario, *_checked_scenario(scenario)))
+        except Exception as e:  # noqa: BLE001
+            if debug:
+                raise
+            _say(scenario, line_and_code(e)[0])
+            bad += 1
+    if bad:
+        raise typer.Exit(2)
+    return checked
+
+
+def _report_all(checked: list[tuple], specs: list, outcomes, debug: bool) -> int:
+    """Report each scenario's outcome in the order given; the highest exit code of them."""
+    from knoxel.cli import line_and_code
+
+    code = 0
+    for (scenario, *_), spec, result in zip(checked, specs, outcomes):
+        try:
+            if isinstance(result, Broke):
+                _say(scenario, result.line)
+                code = max(code, result.exit_code)
+            else:
+                _report(scenario, spec, result)
+        except Exception as e:  # noqa: BLE001 - a goal not reached, an unreadable outcome
+            if debug:
+                raise
+            line, c = line_and_code(e)
+            _say(scenario, line)
+            code = max(code, c)
+    return code
+
+
+def _demo(scenarios: list[Path], data: Path, set_: Optional[list[str]], jobs: Optional[int], debug: bool) -> None:
+    from contextlib import closing
+
+    from knoxel.cli import _checked_overrides, _fail, out
+    from knoxel.errors import InputError
+
+    try:
+        if jobs is not None and jobs < 1:
+            raise InputError(f"--jobs {jobs}: expected a number of processes, 1 or more")
+        overrides = _checked_overrides(set_)
+    except Exception as e:  # noqa: BLE001
+        _fail(e, debug)
+    checked = _checked_all(scenarios, debug)
+    workers = 1 if debug else min(jobs or cores(), len(checked))
+    code, starting = 0, None
+    try:
+        if workers > 1:
+            from knoxel.prefect_server import start_soon
+
+            starting = start_soon()  # the server starts while the specs are made and the workers start up
+            out.print(f"running {len(checked)} scenarios side by side, {workers} at a time; each is reported "
+                      "once it and those before it are done", soft_wrap=True, highlight=False)
+        from knoxel.tasks import RunSpec  # imports Prefect
+
+        specs = [RunSpec(scenario_path=str(path), data_dir=str(Path(data) / loaded.name), overrides=overrides)
+                 for _, path, loaded in checked]
+        if workers > 1:
+            outcomes = side_by_side(specs, workers)
+        else:
+            outcomes = (_run(s) if debug else _outcome(s) for s in specs)
+        with closing(outcomes):
+            code = _report_all(checked, specs, outcomes, debug)
+    except Exception as e:  # noqa: BLE001
+        _fail(e, debug)
+    finally:
+        if starting is not None:
+            starting.join()
+    if code:
+        raise typer.Exit(code)
+
+
 def register(app: typer.Typer) -> None:
     from knoxel.cli import DATA, DEBUG, SET
 
@@ -157,68 +244,4 @@ def register(app: typer.Typer) -> None:
              jobs: Optional[int] = typer.Option(None, "--jobs", help="scenarios run at once (default: one per core)"),
              debug: bool = DEBUG) -> None:
         """Run each scenario end to end into DATA/<scenario name>, side by side, and print a summary per scenario in the order given."""
-        from contextlib import closing
-
-        from knoxel.cli import _checked_overrides, _checked_scenario, _fail, err, line_and_code, out
-        from knoxel.errors import InputError
-
-        def say(scenario: Path, line: str) -> None:
-            named = line if line.startswith(str(scenario)) else f"{scenario}: {line}"  # input errors name their file
-            err.print(f"knoxel: {named}", markup=False, highlight=False, soft_wrap=True)
-
-        try:
-            if jobs is not None and jobs < 1:
-                raise InputError(f"--jobs {jobs}: expected a number of processes, 1 or more")
-            overrides = _checked_overrides(set_)
-        except Exception as e:  # noqa: BLE001
-            _fail(e, debug)
-        checked, bad = [], 0
-        for scenario in scenarios:
-            try:
-                checked.append((scenario, *_checked_scenario(scenario)))
-            except Exception as e:  # noqa: BLE001
-                if debug:
-                    raise
-                say(scenario, line_and_code(e)[0])
-                bad += 1
-        if bad:
-            raise typer.Exit(2)
-
-        workers = 1 if debug else min(jobs or cores(), len(checked))
-        code, starting = 0, None
-        try:
-            if workers > 1:
-                from knoxel.prefect_server import start_soon
-
-                starting = start_soon()  # the server starts while the specs are made and the workers start up
-                out.print(f"running {len(checked)} scenarios side by side, {workers} at a time; each is reported "
-                          "once it and those before it are done", soft_wrap=True, highlight=False)
-            from knoxel.tasks import RunSpec  # imports Prefect
-
-            specs = [RunSpec(scenario_path=str(path), data_dir=str(Path(data) / loaded.name), overrides=overrides)
-                     for _, path, loaded in checked]
-            if workers > 1:
-                outcomes = side_by_side(specs, workers)
-            else:
-                outcomes = (_run(s) if debug else _outcome(s) for s in specs)
-            with closing(outcomes):
-                for (scenario, *_), spec, result in zip(checked, specs, outcomes):
-                    try:
-                        if isinstance(result, Broke):
-                            say(scenario, result.line)
-                            code = max(code, result.exit_code)
-                        else:
-                            _report(scenario, spec, result)
-                    except Exception as e:  # noqa: BLE001 - a goal not reached, an unreadable outcome
-                        if debug:
-                            raise
-                        line, c = line_and_code(e)
-                        say(scenario, line)
-                        code = max(code, c)
-        except Exception as e:  # noqa: BLE001
-            _fail(e, debug)
-        finally:
-            if starting is not None:
-                starting.join()
-        if code:
-            raise typer.Exit(code)
+        _demo(scenarios, data, set_, jobs, debug)

@@ -89,8 +89,31 @@ def sweep_table(df, title: str):
     return t
 
 
+def _print_sweep(data: Path, runner: str, address: Optional[str], version: Optional[str],
+                 seconds: Optional[float] = None) -> None:
+    from knoxel.cli import out
+    from knoxel.store import Store
+    from knoxel.sweep import pass_rate_lines
+    from knoxel.sweep_history import change_lines
+    from knoxel import views
+
+    store = Store(data)
+    ref = store.resolve("sweep", version)
+    df = store.load(ref)
+    secs = seconds if seconds is not None else store.manifest(ref).get("seconds", 0)
+    where = f"{runner}" + (f" at {address}" if address else "")
+    out.print(sweep_table(df, f"knoxel sweep  (data: {data}, runner: {where}, {secs or 0:.0f} s)"))
+    for line in pass_rate_lines(df):
+        out.print(line, highlight=False, soft_wrap=True)
+    changed = views.sweep(store, ref).json["changes"]
+    for line in change_lines(changed):
+        out.print(f"since the sweep before: {line}" if changed else line, highlight=False, soft_wrap=True)
+    out.print(f"sweep@{ref.version} in {data}  (knoxel show sweep --data {data}; knoxel report --data {data})",
+              highlight=False, soft_wrap=True)
+
+
 def register(app: typer.Typer) -> None:
-    from knoxel.cli import DATA, DEBUG, SET, _fail, err, out
+    from knoxel.cli import DATA, DEBUG, SET, _fail, err
     from knoxel.errors import InputError, KnoxelError
 
     @app.command()
@@ -115,27 +138,6 @@ def register(app: typer.Typer) -> None:
             _print_sweep(data, runner, address, version=df.attrs.get("version"), seconds=df.attrs.get("seconds"))
         except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
             _fail(e, debug)
-
-    def _print_sweep(data: Path, runner: str, address: Optional[str], version: Optional[str],
-                     seconds: Optional[float] = None) -> None:
-        from knoxel.store import Store
-        from knoxel.sweep import pass_rate_lines
-        from knoxel.sweep_history import change_lines
-        from knoxel import views
-
-        store = Store(data)
-        ref = store.resolve("sweep", version)
-        df = store.load(ref)
-        secs = seconds if seconds is not None else store.manifest(ref).get("seconds", 0)
-        where = f"{runner}" + (f" at {address}" if address else "")
-        out.print(sweep_table(df, f"knoxel sweep  (data: {data}, runner: {where}, {secs or 0:.0f} s)"))
-        for line in pass_rate_lines(df):
-            out.print(line, highlight=False, soft_wrap=True)
-        changed = views.sweep(store, ref).json["changes"]
-        for line in change_lines(changed):
-            out.print(f"since the sweep before: {line}" if changed else line, highlight=False, soft_wrap=True)
-        out.print(f"sweep@{ref.version} in {data}  (knoxel show sweep --data {data}; knoxel report --data {data})",
-                  highlight=False, soft_wrap=True)
 
     @app.command()
     def serve(scenarios: list[Path] = typer.Argument(..., help="scenario files"),

@@ -1,39 +1,10 @@
 """The learning robot executes a validated plan in the simulator and checks it by perception.
 
-Each PDDL action becomes a skill of the robot's body (``knoxel.sim.Body``, the only handle the
-executor has on the simulated world: it gives no true pose):
-
-================= ==================== ==============================================
-PDDL action       arguments            robot skill
-================= ==================== ==============================================
-move              ?from ?to            ``drive_to(to)``
-pick              ?o ?d                ``pick(o, at=<perceived centre>, ...)``
-unstack           ?o ?b ?d             ``pick(o, ...)`` (from the top of block b)
-pick-from-pallet  ?o ?p ?d             ``pick(o, ...)``
-pick-from-place   ?o ?pl ?d            ``pick(o, ...)``
-place-on          ?o ?b ?d             ``place_on(o, b, <b's perceived centre and top>)``
-place-in          ?o ?p ?d             ``place_in(o, p, <a slot perceived free>)``
-place-on-desk     ?o ?d                ``place_at(o, d, <a free spot of desk d>)``
-place-at          ?o ?pl ?d            ``place_at(o, d, <xy of place pl>)``
-================= ==================== ==============================================
-
-Trailing parameters beyond these (the counting form's ``?n ?m``) are ignored. PDDL object
-names are the scene's object ids and desk ids unchanged (``knoxel.planning.problem`` checks
-them, it does not rename them); a place is ``<desk>_place_x<mm>_y<mm>`` (``place_constant``).
-
-After every step the robot parks (after a put-down: its base would hide the desk from the
-camera), looks at the scene with the noisy camera (``perceive_scene``, a fresh derived seed
-per look) and checks the step's effect *from what it perceives*: ``on`` / ``in`` by the
-relation prototypes of ``knoxel.relations``, where to grasp and where to set down also
-from that look (``knoxel.execution.targets``), so the camera's noise can make it miss, and
-the next look sees that; a desk position by the ``at`` context, a pick
-by its gripper holding the object, a move by where its base is. Effects already achieved by
-earlier steps of the same plan are checked again on every look (a tower that fell over
-later is noticed). When an effect is not seen, the robot waits for things to come to rest,
-puts down anything it still holds, parks, looks again and asks ``replan`` for a new plan
-from that perceived scene (objects perceived on the floor are out of reach and left out),
-up to ``ExecParams.max_replans`` times. Nothing is ever teleported: every object moves only
-through the physics.
+Each step runs its action's skill (``knoxel.planning.actions``) on the robot's body
+(``knoxel.sim.Body``: it gives no true pose), then the robot parks, looks with the noisy camera
+and checks the step's effect, and every effect established before, from what it perceives;
+when one is not seen it recovers and replans from the perceived scene, up to
+``ExecParams.max_replans`` times. How: docs/design/planners.md.
 """
 
 from __future__ import annotations

@@ -1,38 +1,7 @@
 """Cluster knoxels and relation prototype membership (paper sections 4.7-4.8).
 
-The *cluster knoxel* of a cluster is the mean of its members over the relation dimensions,
-with the kept property constants of the projection it was found under (null for dropped
-ones; by construction every member has the same constant on a kept property).
-
-Prototype membership: a cluster found under a projection with relation domain ``on`` or
-``in`` is checked against that domain's prototype (``knoxel.relations.ON`` / ``IN``, a
-hyper-ellipsoid in its own context); a cluster that is no member is dropped (``kept =
-false``), e.g. the red-over-green cluster of a traffic-light tower. The cluster is checked
-only against the prototype of the domain it was found in: the projection chose that domain,
-and the ``on`` and ``in`` regions are disjoint anyway (resting *on* means no z overlap,
-resting *in* means a deep one). A cluster of the ``at`` domain (target = the workdesk
-origin) is always kept as an absolute-position concept (section 4.8).
-
-Levels (``keep_across_levels``): the search returns the clusters of every level where one
-survives. They are taken level by level from concrete to general: a cluster of a more
-general level is a candidate only when none of its key events (demo, keyframe) is explained
-by a cluster kept at a more concrete level -- it is then a concept of its own (stacking
-beside sorting), not a generalisation of one already found ("object on object" beside
-"yellow on green", which the paper's concrete-to-general order rules out). Among a level's
-candidates the irredundancy rule below decides.
-
-Redundancy among the prototype members of one level (``drop_redundant``): a level
-can hold clusters of several projections that explain the same key events, e.g. in the
-traffic-light demo "cube on cube" (src shape, tgt shape) covers the two stacking events of the
-all-cube demonstration, which "yellow on green" and "red on yellow" (src colour, tgt colour)
-already explain together with the other demonstration's. A concept is kept only if it
-explains some key event (knoxel) that no other kept concept explains: repeatedly, among the
-prototype members all of whose knoxels are also members of another remaining one, the
-weakest is dropped (fewest distinct demonstrations, then fewest key frames, then fewest
-knoxels, then the later projection in search order), until every remaining one explains a
-knoxel of its own. The same rule removes duplicates (two projections of one level that
-yield the same member set keep only the earlier one). Dropped redundant clusters keep their
-``relation`` and ``prototype_distance``; ``kept`` is false.
+A cluster's mean knoxel, its check against its domain's prototype, which levels' clusters are
+kept, and which redundant ones are dropped: docs/design/projection-search.md.
 """
 
 from __future__ import annotations

@@ -1,67 +1,8 @@
 """Projection search over the knoxel table (paper section 4.7).
 
-A *projection* keeps a subset of the source property dimensions, a subset of the target
-property dimensions and one *relation domain* (``on``: dx, dy, gap_z; ``in``: ix, iy, iz;
-``at``: dx, dy, dz to the workdesk origin), the domain a relation prototype is defined on
-(DESIGN.md, "Which spatial dimensions a projection keeps": experiment 2's concept is found
-with the intersections kept and the relative positions dropped).
-
-Which knoxels take part in which domain: knoxels whose target is the workdesk origin take
-part only in ``at``, knoxels with an object target only in ``on`` and ``in``. The origin is a
-point without extent, so under the intersection domain every origin knoxel looks alike
-(its overlap fractions are all 0) and would form one big meaningless cluster; and the ``on``
-gap to a point is just the height of the source's bottom. Conversely the absolute ``at``
-position of a source relative to another *object* is what ``on`` already measures.
-Only the origin knoxels of key events where the source was put down *with nothing under it*
-take part in ``at`` (``supported_events``): a key event whose source rests on or in another
-object (a member of the ``on``/``in`` prototype with some object knoxel of the same event) is
-explained by that relation, and its position relative to the desk is a consequence of where
-the target stood. Otherwise two towers built at the same desk spot (the paper's own 4.8
-example) would give "yellow at (-0.20, 0.10)" instead of "yellow on green".
-For ``at`` the target properties are the origin's (``ORIGIN`` in every column), identical in
-every origin knoxel, so keeping or dropping them cannot change a clustering: only the 8
-source subsets are enumerated, and they count as *dropped* in the level (``Projection.level``
-= source dims dropped + 3): they carry no information, so a place is not more concrete than
-a relation that keeps the same source properties.
-For ``on`` and ``in`` all 2^(2n) = 64 subsets are enumerated.
-
-Order: from concrete to general, by *level* = the number of property dimensions dropped
-(0 = identity projection); within a level, projections keeping more source properties first,
-then by domain (on, in, at), then by the kept subsets. The search evaluates a whole level at
-a time. A level where at least one cluster survives the relation prototype check of section
-4.8 (or is an ``at`` cluster, which is always kept) contributes all its clusters to the
-result; the search goes on to more general levels while some key event is explained by no
-surviving cluster so far, and stops when every key event is (a more general level can then
-add nothing: ``knoxel.learn.clusters`` keeps a more general cluster only for key events that
-no more concrete concept explains). So concepts found at different levels are learned
-together, e.g. "cube into bright pallet" (level 2: the pallet's constant colour and shape are
-kept) beside "yellow on green" (level 4). Junk clusters (e.g. all-zero intersections between
-unrelated objects, the red-over-green pair of a traffic-light tower) appear at many levels;
-they neither stop the search nor become concepts, since the paper itself filters found
-clusters by the relation prototypes before they become concepts.
-
-Clustering under a projection: agglomerative (scipy ``linkage``/``fcluster``, criterion
-``distance`` at ``LearnParams.distance_threshold``) in the weighted space: the relation
-dimensions weighted by the domain's context (``knoxel.relations.CONTEXTS``), every kept
-discrete property dimension contributing ``discrete_weight * mismatch`` (0/1) to the squared
-distance. ``sqrt(discrete_weight) > distance_threshold`` (checked by ``LearnParams``), so two
-knoxels with different constants on a kept property are farther apart than the cut: they
-never share a cluster, for any allowed linkage, since the first merge across constants would
-have to happen at a distance of at least sqrt(discrete_weight).
-
-Pruning (``search_projections``), exact with respect to ``exhaustive_search``:
-- a cluster lies inside one *group* of knoxels that agree on every kept property, so a group
-  spanning fewer than ``min_events`` key frames cannot hold a cluster and is not clustered;
-  a projection none of whose groups spans ``min_events`` key frames is pruned
-  (``evaluated = false``);
-- cross-group pairs are never merged below the cut (above), so clustering the whole masked
-  matrix equals clustering each group on its own, on its relation-domain distances only;
-- a group's clustering depends only on its member set (the relation-domain distance of a
-  pair is the same under every projection of that domain), so it is computed once per
-  (domain, member set) and reused by every projection producing that same group (e.g. when
-  a target's colour is redundant with its class).
-The cost is then the sum of squared group sizes over distinct groups, instead of
-2^(2n) full clusterings of all m knoxels.
+A projection keeps some source and target property dimensions and one relation domain (``on``,
+``in``, ``at``); the search clusters the knoxels under each, level by level from concrete to
+general, with exact pruning. The method: docs/design/projection-search.md.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Wording scheme. An object description is built from its property constants:
 - when the class (``instance_of``) is known it names the object ("bright pallet", from
   ``bright_pallet``) and its colour and shape are not said: they are implied by the class
-  (DESIGN.md, "Redundant target properties": one pallet of a class has a constant colour and
+  (docs/design/projection-search.md, "Redundant target properties": one pallet of a class has a constant colour and
   shape too, and "a yellow pallet bright pallet" would not read naturally);
 - otherwise the shape is the noun ("cube", "pallet"), or "object" when the shape is not a
   concept property, and the colour is its adjective ("yellow object", "blue cube").

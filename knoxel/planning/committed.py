@@ -1,21 +1,7 @@
 """A stronger goal of positive literals for the satisficing fallback: each source given its target.
 
-The quantified goals make LAMA's heuristic weak (derived predicates) and the grounded F4 goals
-carry a negated literal per non-source object, which Fast Downward's translator multiplies out
-(a negated value of a multi-valued variable is a disjunction): at 40 objects neither finishes.
-This module commits to one assignment instead, pure and greedy:
-
-- F3: every source gets one target with room left (a source already related to a fitting
-  target keeps it; else a target on the source's own desk, else the first with room).
-- F4: every target is filled with sources (those already inside first, then those on the
-  target's desk, then the rest); a non-source already inside is to be put on the desk.
-
-Capacities are shared across concepts. Every state satisfying the committed goal satisfies the
-concept's formula (a filled target has no room for anything else), so a plan for it is a plan
-for the task; ``planners.solve`` still validates it against the real problem. The assignment is
-a choice, so the plan is not proven optimal. Returns None where no such assignment is obvious
-(symmetric ``on`` concepts, or a source without a target with room): the caller then plans the
-real goal.
+A plan for the committed goal is a plan for the concept's formula; None where no assignment is
+obvious. Why and how: docs/design/goals.md.
 """
 
 from __future__ import annotations

@@ -1,27 +1,9 @@
 """The world model (paper section 4.2) as a unified-planning model, one writer for its PDDL.
 
-Several workdesks, each a blocks world with pallets; one robot that moves between desks and
-carries one object at a time. Object properties are p(x, c) predicates (``color``,
-``shape``, ``instance_of``, and ``named`` for the named places of absolute-position
-concepts), spatial relations are binary predicates (``on``, ``in``, ``at``).
-
-Capacity (section 4.10): every target ``thing`` has ``capacity`` and ``amount``. An action
-that forms a relation with a target needs ``amount < capacity`` and increases ``amount``;
-one that breaks it decreases ``amount``. A block holds one object on top (capacity 1), a
-pallet its capacity, a named place one object.
-
-The model exists in two forms, with the same action names and the same leading parameters:
-
-- ``numeric`` (PDDL2.1 numeric fluents): the form written to ``domain.pddl`` and the one every
-  plan is validated against;
-- ``counting`` (propositional, for Fast Downward / SymK, which have no numeric fluents):
-  ``amount`` becomes ``(amount-is ?t ?n)`` over count objects ``n0 .. nK`` with a static
-  successor relation ``(succ ?n ?m)``; ``amount < capacity`` becomes
-  ``(amount-is ?t ?n) (succ ?n ?m) (within ?t ?m)`` (``within`` is static: ``m <= capacity(t)``),
-  the increase moves ``amount-is`` one step up, and ``amount = capacity`` becomes
-  ``(exists (?n - count) (and (amount-is ?y ?n) (capacity-is ?y ?n)))``. Each action that
-  touches a count has two trailing count parameters ``?n ?m``; dropping them gives the
-  numeric action.
+Desks with blocks and pallets, one robot carrying one object at a time, capacities on every
+target; built from the action table (``knoxel.planning.actions``) in a ``numeric`` form (the
+written ``domain.pddl``) and a ``counting`` form for the planners without numeric fluents.
+The model and its two forms: docs/design/planners.md.
 """
 
 from __future__ import annotations

@@ -1,31 +1,8 @@
 """Concepts as PDDL goals (paper section 4.10), with the formula chosen before planning.
 
-Formula 3 (every source object is in relation R with some target object)::
-
-    (forall (?x - block) (exists (?y - T) (imply (P_s ?x) (and (P_t ?y) (R ?x ?y)))))
-
-Formula 4 (every target object is filled to its capacity, with source objects only)::
-
-    (forall (?y - T) (imply (P_t ?y) (and (= (amount ?y) (capacity ?y))
-                                          (forall (?x - block) (imply (R ?x ?y) (P_s ?x))))))
-
-``?x`` ranges over what the robot can carry (blocks), ``?y`` over the relation's target type
-(``on``: block, ``in``: pallet, ``at``: named place) -- the paper's untyped variables, typed,
-so that a pallet never has to be "on" something and F4 never asks a pallet to be full for an
-``on`` concept.
-
-Choice (no disjunction, as the paper recommends after its Metric-FF experience): count the
-sources ``n_sources`` (blocks satisfying P_s) and the places they can take ``n_capacity`` (the
-sum of the capacities of the targets satisfying P_t: a pallet its capacity, a block 1, a named
-place 1). F3 when ``n_sources <= n_capacity``; F4 when there are more sources than places.
-When there are no target places at all F4 would be vacuously true and would not express the
-concept, so F3 stays and planning reports the concept as unsolvable.
-
-Indistinguishable P_s and P_t (section 4.10, last special case): when the sources and the
-targets are the same objects (only possible for ``on``, whose source and target are both
-blocks), F3 cannot hold (the bottom of a tower is on nothing). It is extended by
-R(x, y) <=> R(y, x), i.e. R is read symmetrically: every such object is on or under another
-one, ``(or (on ?x ?y) (on ?y ?x))`` -- "stack the red blocks together".
+Formula 3 (every source in relation with some target) or formula 4 (every target filled to its
+capacity with sources), chosen by counting sources and places; a symmetric ``on`` where sources
+and targets are the same objects. The method: docs/design/goals.md.
 """
 
 from __future__ import annotations

@@ -1,34 +1,8 @@
 """Planner adapters through unified-planning's OneshotPlanner; every plan validated before return.
 
-Each planner gets the form of the task it handles well:
-
-============== ================= ============ =========================================
-knoxel name    UP engine         model form   goal form
-============== ================= ============ =========================================
-fast-downward  fast-downward     counting     quantified (FD compiles it to axioms)
-fast-downward- fast-downward-opt counting     grounded (A*/LM-cut has no axioms)
-opt
-enhsp          enhsp             numeric      grounded (ENHSP mishandles numeric
-                                              comparisons inside quantified implications)
-symk           symk-opt          counting     quantified (SymK supports axioms)
-============== ================= ============ =========================================
-
-The default chain (``PlanningParams``): SymK gets ``optimal_budget`` CPU seconds of search to
-prove a plan optimal (the driver's own limit, so how busy the machine is does not decide), unless
-the task has more than ``optimal_size_limit`` ground actions (``knoxel.planning.size``): far
-beyond anything SymK was measured to solve, it is not tried. When it is not tried or has not
-finished, LAMA (``fast-downward``) plans a committed goal of positive literals
-(``knoxel.planning.committed``), which it solves at 80 objects where the real goal's axioms or
-negated literals make it time out, and then, if that fails, the real goal. The plan table says
-which planner's plan it is and whether it is proven optimal.
-
-Every planner call runs in a temporary folder of its own, removed afterwards (``_started_in``):
-the Fast Downward and SymK drivers write their translated task to ``output.sas`` in their working
-folder, and planners started at once from one folder read each other's task.
-
-The returned plan is mapped back to the numeric model (dropping the counting form's trailing
-count parameters) and validated with UP's PlanValidator against ``task.problem``: the numeric
-problem with the paper's quantified goals, the one written to problem.pddl.
+Each planner (SymK, Fast Downward, ENHSP) gets the model and goal form it handles; the default
+chain gives SymK a budget to prove a plan optimal, then LAMA plans the committed goal and then
+the real one. The chain and why: docs/design/planners.md.
 """
 
 from __future__ import annotations

@@ -1,32 +1,7 @@
 """How big a planning task is once grounded: the size rule that decides whether SymK is worth its budget.
 
-SymK's symbolic search represents sets of states as BDDs over the ground task; its cost grows
-with the ground actions much faster than LAMA's greedy search. ``ground_actions`` counts the
-ground actions of the counting form that SymK is handed (the pruned action set of
-``domain.relevant_actions``), from the state alone, without running a grounder:
-
-=================================== ==============================================
-action                              ground instances
-=================================== ==============================================
-move                                desks x (desks - 1)
-pick, place-on-desk                 blocks x desks
-place-on                            blocks x blocks x desks (a block holds one; the
-                                    model does not rule out a block on itself and
-                                    a grounder keeps it)
-place-in                            blocks x (sum of the pallets' capacities): a
-                                    pallet never moves, so its desk is fixed, and
-                                    each count step n -> n+1 is one instance
-place-at                            blocks x places (a place's desk is fixed)
-unstack, pick-from-pallet,          as its forming action, times desks where the
-pick-from-place                     target's desk is fixed; when the relation is
-                                    never formed, only the initial facts can be
-                                    broken: each at every desk and count step
-=================================== ==============================================
-
-These are the instances Fast Downward's reachability analysis keeps on the sorting and
-stacking tasks of this project (``tests/planning/test_size.py`` compares them with its
-grounder); where a relation reachable in a relaxed sense is not reachable really, the count is
-an upper estimate. It is a pure function of the task: no grounder runs before the decision.
+``ground_actions`` counts the ground actions of the counting form from the state alone, without
+a grounder; the count per action: docs/design/planners.md.
 """
 
 from __future__ import annotations
