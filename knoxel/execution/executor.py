@@ -29,15 +29,14 @@ from knoxel.sim import Body, derive_seed
 from knoxel.sim.outcome import SkillOutcome
 
 LOG_COLUMNS = ["attempt", "step", "action", "arguments", "t_start", "t_end", "robot_desk", "observed", "poses", "note"]
-
-
-
-def _kind(action: str) -> str:
-    return BY_NAME[action].kind
-
 _PLACE = re.compile(r"^(?P<desk>.+)_(?P<const>place_x(?P<x>m?\d+)_y(?P<y>m?\d+))$")
 
 Replan = Callable[[pd.DataFrame, str, "str | None"], pd.DataFrame]
+
+
+def _kind(action: str) -> str:
+    """move, pick or place (``knoxel.planning.actions``)."""
+    return BY_NAME[action].kind
 
 
 @dataclass
