@@ -5,7 +5,8 @@ version that run used): scenario, stage table, learned concepts (words, relation
 target, formula), the PDDL goal per concept, the plan, the execution, the outcome, the
 figures of every stage (speed/OMU plot, knoxel cluster plot, scene before and after) and
 animated GIFs of the demonstrations and of the reproduction (``knoxel.figures.animation``).
-Images are embedded as base64 data URIs and the CSS is inline: the page loads nothing.
+Images are embedded as base64 data URIs and the CSS is inline: the page loads nothing. The
+markup is Jinja2 templates (``knoxel/report/templates/``, ``knoxel.report.templates``).
 Whatever the run did not make is shown as missing, with the reason.
 
 ``knoxel report --data DIR [--out FILE]`` writes it (``knoxel/commands/report.py``).
