@@ -1,34 +1,8 @@
 """Planner adapters through unified-planning's OneshotPlanner; every plan validated before return.
 
-Each planner gets the form of the task it handles well:
-
-============== ================= ============ =========================================
-knoxel name    UP engine         model form   goal form
-============== ================= ============ =========================================
-fast-downward  fast-downward     counting     quantified (FD compiles it to axioms)
-fast-downward- fast-downward-opt counting     grounded (A*/LM-cut has no axioms)
-opt
-enhsp          enhsp             numeric      grounded (ENHSP mishandles numeric
-                                              comparisons inside quantified implications)
-symk           symk-opt          counting     quantified (SymK supports axioms)
-============== ================= ============ =========================================
-
-The default chain (``PlanningParams``): SymK gets ``optimal_budget`` CPU seconds of search to
-prove a plan optimal (the driver's own limit, so how busy the machine is does not decide), unless
-the task has more than ``optimal_size_limit`` ground actions (``knoxel.planning.size``): far
-beyond anything SymK was measured to solve, it is not tried. When it is not tried or has not
-finished, LAMA (``fast-downward``) plans a committed goal of positive literals
-(``knoxel.planning.committed``), which it solves at 80 objects where the real goal's axioms or
-negated literals make it time out, and then, if that fails, the real goal. The plan table says
-which planner's plan it is and whether it is proven optimal.
-
-Every planner call runs in a temporary folder of its own, removed afterwards (``_started_in``):
-the Fast Downward and SymK drivers write their translated task to ``output.sas`` in their working
-folder, and planners started at once from one folder read each other's task.
-
-The returned plan is mapped back to the numeric model (dropping the counting form's trailing
-count parameters) and validated with UP's PlanValidator against ``task.problem``: the numeric
-problem with the paper's quantified goals, the one written to problem.pddl.
+Each planner (SymK, Fast Downward, ENHSP) gets the model and goal form it handles; the default
+chain gives SymK a budget to prove a plan optimal, then LAMA plans the committed goal and then
+the real one. The chain and why: docs/design/planners.md.
 """
 
 from __future__ import annotations
@@ -47,7 +21,7 @@ from unified_planning.engines import PlanGenerationResultStatus as Status
 from unified_planning.plans import ActionInstance, SequentialPlan
 
 from knoxel.planning.committed import commit
-from knoxel.planning.domain import ACTION_KIND
+from knoxel.planning.actions import BY_NAME
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.goals import grounded
 from knoxel.planning.params import PlanningParams
@@ -282,53 +256,72 @@ def solve(task: PlanningTask, params: PlanningParams | None = None) -> pd.DataFr
     if false:
         raise PlanningError(false, "no object satisfies the target properties for every source object: the goal is false in every state")
 
+    fallback = _fallback(params)
+    failures: list[str] = []
+    table, proven = _plan_first(task, params, failures)
+    if table is not None:
+        return table
+    if fallback and not proven:
+        table = _plan_fallback(task, fallback, params.timeout, failures)
+        if table is not None:
+            return table
+    culprit_planner = fallback if fallback and not proven else planner
+    culprits, why = _culprits(task, culprit_planner, params.diagnosis_timeout)
+    raise PlanningError(culprits, f"{'; '.join(failures)}; {why}")
+
+
+def _plan_first(task: PlanningTask, params: PlanningParams, failures: list[str]) -> tuple[pd.DataFrame | None, bool]:
+    """(the configured planner's plan or None, whether it proved the goal unsolvable); why not into ``failures``."""
+    planner = params.planner
     spec = PLANNERS[planner]
     fallback = _fallback(params)
     budget = min(params.optimal_budget, params.timeout) if fallback else params.timeout
-    failures: list[str] = []
-    if first_planner(task, params) == planner:
-        cpu = bool(fallback) and spec.cpu_budget  # the budget is CPU seconds; timeout stays the wall limit
-        wall = params.timeout if cpu else budget
-        attempt = _run(task, planner, wall, cpu_budget=budget if cpu else None)
+    if first_planner(task, params) != planner:
+        if budget <= 0:
+            failures.append(f"{planner} not run (optimal_budget 0)")
+        else:
+            failures.append(f"{planner} not run ({ground_actions(task)} ground actions > optimal_size_limit "
+                            f"{params.optimal_size_limit})")
+        return None, False
+    cpu = bool(fallback) and spec.cpu_budget  # the budget is CPU seconds; timeout stays the wall limit
+    wall = params.timeout if cpu else budget
+    attempt = _run(task, planner, wall, cpu_budget=budget if cpu else None)
+    if attempt.plan is not None:
+        ok, reason = _valid(task, attempt.plan)
+        if not ok:
+            raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {reason}")
+        return plan_table(task, attempt.plan, planner, attempt.seconds, optimal=spec.optimal), False
+    if cpu and attempt.status == Status.TIMEOUT and SEARCH_OUT_OF_TIME in attempt.log:
+        failures.append(f"{planner} used up its CPU budget of {math.ceil(budget)} s (optimal_budget) after "
+                        f"{attempt.seconds:.1f} s wall")
+    else:
+        failures.append(_reason(attempt.status, planner, wall))
+    # a proof: no other planner will find a plan
+    return None, attempt.status in UNSOLVABLE
+
+
+def _plan_fallback(task: PlanningTask, fallback: str, timeout: float, failures: list[str]) -> pd.DataFrame | None:
+    """The fallback planner's plan, of the committed goal first, then the real one; why not into ``failures``."""
+    spent = 0.0
+    for run, what in ((_run_committed, "on the committed goal"), (_run, "")):
+        attempt = run(task, fallback, timeout)
+        if attempt is None:
+            continue
+        spent += attempt.seconds
         if attempt.plan is not None:
             ok, reason = _valid(task, attempt.plan)
-            if not ok:
-                raise PlanningError(task.concept_ids, f"{planner} returned a plan that does not validate: {reason}")
-            return plan_table(task, attempt.plan, planner, attempt.seconds, optimal=spec.optimal)
-        if cpu and attempt.status == Status.TIMEOUT and SEARCH_OUT_OF_TIME in attempt.log:
-            failures.append(f"{planner} used up its CPU budget of {math.ceil(budget)} s (optimal_budget) after "
-                            f"{attempt.seconds:.1f} s wall")
+            if ok:
+                return plan_table(task, attempt.plan, fallback, spent, optimal=False)
+            failures.append(f"{fallback} {what} returned a plan that does not validate: {reason}".replace("  ", " "))
         else:
-            failures.append(_reason(attempt.status, planner, wall))
-        if attempt.status in UNSOLVABLE:
-            fallback = None  # a proof: no other planner will find a plan
-    elif budget <= 0:
-        failures.append(f"{planner} not run (optimal_budget 0)")
-    else:
-        failures.append(f"{planner} not run ({ground_actions(task)} ground actions > optimal_size_limit "
-                        f"{params.optimal_size_limit})")
-    if fallback:
-        spent = 0.0
-        for run, what in ((_run_committed, "on the committed goal"), (_run, "")):
-            attempt = run(task, fallback, params.timeout)
-            if attempt is None:
-                continue
-            spent += attempt.seconds
-            if attempt.plan is not None:
-                ok, reason = _valid(task, attempt.plan)
-                if ok:
-                    return plan_table(task, attempt.plan, fallback, spent, optimal=False)
-                failures.append(f"{fallback} {what} returned a plan that does not validate: {reason}".replace("  ", " "))
-            else:
-                failures.append(f"{_reason(attempt.status, fallback, params.timeout)} {what}".strip())
-    culprits, why = _culprits(task, fallback or planner, params.diagnosis_timeout)
-    raise PlanningError(culprits, f"{'; '.join(failures)}; {why}")
+            failures.append(f"{_reason(attempt.status, fallback, timeout)} {what}".strip())
+    return None
 
 
 def plan_table(task: PlanningTask, plan: SequentialPlan, planner: str, seconds: float, optimal: bool) -> pd.DataFrame:
     costs = task.params.costs.model_dump()
     rows = [dict(step=i, action=ai.action.name, arguments=[str(p.object().name) for p in ai.actual_parameters],
-                 cost=float(costs[ACTION_KIND[ai.action.name]]), planner=planner, planning_time=float(seconds),
+                 cost=float(costs[BY_NAME[ai.action.name].kind]), planner=planner, planning_time=float(seconds),
                  optimal=bool(optimal))
             for i, ai in enumerate(plan.actions)]
     return pd.DataFrame(rows, columns=["step", "action", "arguments", "cost", "planner", "planning_time", "optimal"])

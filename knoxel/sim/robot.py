@@ -176,21 +176,10 @@ class Robot(Arm, BaseMotion):
         if not believed:
             c = self._centre(obj)
         desk = w.desk_at(c[:2]) or w.nearest_desk(c[:2])
-        # hand yaw: the object's face direction nearest to the arm's heading (believed: square to the desk)
         yaw = float(believed_yaw) if believed else w.pose(obj).yaw
-        k = round(_wrap(self.base.yaw - yaw) / (math.pi / 2))
         width = min(o.extent[0], o.extent[1])
         grasp_dz = max(0.0, o.half_height - pr.grasp_below_top)
-        if neighbours is None:
-            neighbours = self._neighbours(desk, exclude=obj)
-        hand = choose_grasp(_wrap(yaw + k * math.pi / 2), abs(o.extent[0] - o.extent[1]) < 1e-3, c[:2], c[2] + grasp_dz,
-                            width, neighbours, pr.hand_margin, pr.finger_margin, (pr.finger_play, pr.finger_play_min),
-                            FINGER_OPEN)
-        self._hand_yaw = hand.yaw
-        # the two fingers grip alike turned a half turn: keep the hand within a quarter turn of the
-        # base's heading. Turned further, the wrist ran into its joint limit, IK left the hand line
-        # for another arm branch and swung the hand 10 cm in a step, flinging the held object out
-        self._hand_yaw = self.base.yaw + (_wrap(self._hand_yaw - self.base.yaw) + math.pi / 2) % math.pi - math.pi / 2
+        hand = self._choose_hand(obj, yaw, c, grasp_dz, width, desk, neighbours)
         top = clear_top if clear_top is not None else self._clear_top(desk, exclude=obj)
         z_carry = max(top + pr.clearance + o.half_height, c[2] + pr.lift_min)
         above = np.array([c[0], c[1], z_carry + grasp_dz])
@@ -208,6 +197,23 @@ class Robot(Arm, BaseMotion):
         note = {SkillOutcome.MISSED: "the fingers closed on nothing to hold",
                 SkillOutcome.EFFECT_NOT_HELD: f"holding {held}, not {obj} lifted"}.get(outcome, "")
         return SkillResult(bool(ok), "pick", obj, outcome=outcome, t_start=t0, t_end=w.time, t_grasp=t_grasp, note=note)
+
+    def _choose_hand(self, obj: str, yaw: float, c: np.ndarray, grasp_dz: float, width: float, desk: str,
+                     neighbours: Sequence[Obstacle] | None):
+        """The hand's yaw and opening for a grasp of ``obj`` (believed at ``c``, turned ``yaw``); sets ``_hand_yaw``."""
+        o, pr = self.world.objects[obj], self.params
+        # the object's face direction nearest to the arm's heading (believed: square to the desk)
+        k = round(_wrap(self.base.yaw - yaw) / (math.pi / 2))
+        if neighbours is None:
+            neighbours = self._neighbours(desk, exclude=obj)
+        hand = choose_grasp(_wrap(yaw + k * math.pi / 2), abs(o.extent[0] - o.extent[1]) < 1e-3, c[:2], c[2] + grasp_dz,
+                            width, neighbours, pr.hand_margin, pr.finger_margin, (pr.finger_play, pr.finger_play_min),
+                            FINGER_OPEN)
+        # the two fingers grip alike turned a half turn: keep the hand within a quarter turn of the
+        # base's heading. Turned further, the wrist ran into its joint limit, IK left the hand line
+        # for another arm branch and swung the hand 10 cm in a step, flinging the held object out
+        self._hand_yaw = self.base.yaw + (_wrap(hand.yaw - self.base.yaw) + math.pi / 2) % math.pi - math.pi / 2
+        return hand
 
     def _centre(self, obj: str) -> np.ndarray:
         ps = self.world.pose(obj)
