@@ -8,6 +8,7 @@ from knoxel import orchestrator
 from knoxel.errors import KnoxelError
 from knoxel.flows._trace import Trace
 from knoxel.flows.publish import publish_run, run_summary
+from knoxel.learn.sealed.runner import learner
 from knoxel.store import ArtifactRef
 from knoxel.tasks import ORDER, STAGES, RunSpec
 
@@ -48,6 +49,9 @@ def stored_before(store, start: str) -> dict[str, ArtifactRef]:
     return {art: store.current(art) for name in before for art in STAGES[name].outputs}
 
 
+LAST_SEALED = [n for n in ORDER if STAGES[n].sealed][-1]
+
+
 # How the body of the last flow run in this process ended, (trace, error): what the work did,
 # known even when Prefect could not record the flow run's end on a server that went away.
 _ended: dict[str, tuple[Trace, BaseException | None]] = {}
@@ -61,10 +65,13 @@ def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Tr
     pinned = stored_before(spec.store, start) if start is not None else None
     trace = Trace(spec, pinned=pinned, until=until, start=start)
     error: BaseException | None = None
-    with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
+    # gc removes nothing while this runs (knoxel.retention); the learning stages share one sealed child
+    with spec.store.in_use(), learner() as sealed:
         try:
             for name in ORDER:  # the order derived from the stages' declarations
                 trace.step(name)
+                if name == LAST_SEALED:
+                    sealed.close()  # its process is not kept through planning and execution
         except BaseException as e:
             error = e
             raise

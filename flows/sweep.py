@@ -143,6 +143,10 @@ def _dask_runner(address: str | None):
 
     if address:
         return DaskTaskRunner(address=address)
+    import dask
+
+    # a worker's run spawns the sealed learner (knoxel.learn.sealed), which a daemonic process may not
+    dask.config.set({"distributed.worker.daemon": False})
     return DaskTaskRunner(cluster_kwargs=dict(LOCAL_CLUSTER))
 
 

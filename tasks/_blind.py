@@ -3,7 +3,7 @@
 A stage that neither drives the simulator (``reads_scenario``) nor evaluates
 (``reads_truth``) is *blind*: its parameters are computed from ``Known`` (the scenario's
 name, the desks' ids and places, where the learning robot stands, the parameter config) and
-its ``run`` gets a ``BlindContext`` (its parameters, the config, and a loader for the inputs
+its ``run`` gets a ``BlindContext`` (``knoxel.blindfold``: its parameters, the config, and a loader for the inputs
 it declared). Neither holds the ``RunSpec``, the scenario or the store, so the ``expect``
 block, the demonstration steps and the true poses cannot be reached through them: every
 other attribute, and every evaluation-only or undeclared input, raises ``BlindfoldError``.
@@ -12,12 +12,11 @@ other attribute, and every evaluation-only or undeclared input, raises ``Blindfo
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
+from knoxel.blindfold import FORBIDDEN, BlindContext, blind_loader  # noqa: F401  (re-exported)
 from knoxel.config import Config
 from knoxel.errors import BlindfoldError
-
-FORBIDDEN = "the scenario, its expect block, the demonstration steps and the true poses"
 
 
 @dataclass(frozen=True)
@@ -40,40 +39,3 @@ class Known:
             raise AttributeError(name)
         raise BlindfoldError(f"a blind stage's parameters may use only {', '.join(self.__dataclass_fields__)}; "
                              f"{name!r} is not among them ({FORBIDDEN} are for the simulator and evaluation)")
-
-
-class BlindContext:
-    """What a blind stage's ``run`` sees: ``params``, ``config`` and ``load(input)``."""
-
-    __slots__ = ("stage_name", "params", "config", "_load")
-
-    def __init__(self, stage_name: str, params: dict[str, Any], config: Config, load: Callable[[str], Any]):
-        for key, value in (("stage_name", stage_name), ("params", params), ("config", config), ("_load", load)):
-            object.__setattr__(self, key, value)
-
-    def load(self, name: str) -> Any:
-        return self._load(name)
-
-    def __getattr__(self, name: str) -> Any:  # only reached for names that are not slots
-        if name.startswith("__"):
-            raise AttributeError(name)
-        raise BlindfoldError(f"stage {self.stage_name} learns: it may not reach {name!r} ({FORBIDDEN} are for "
-                             f"the simulator and evaluation); it has params, config and load(<declared input>)")
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        raise BlindfoldError(f"stage {self.stage_name}: its context is read-only")
-
-
-def blind_loader(stage_name: str, inputs: dict[str, Any], evaluation_only: set[str],
-                 load: Callable[[Any], Any]) -> Callable[[str], Any]:
-    """``load(name)`` for a blind stage: only its declared inputs, never an evaluation-only one."""
-    refs = dict(inputs)
-
-    def load_input(name: str) -> Any:
-        if name in evaluation_only:
-            raise BlindfoldError(f"stage {stage_name} learns: it may not load evaluation-only {name!r}")
-        if name not in refs:
-            raise BlindfoldError(f"stage {stage_name} did not declare input {name!r}")
-        return load(refs[name])
-
-    return load_input

@@ -30,6 +30,7 @@ from typing import Any, Callable
 from pydantic import BaseModel, ConfigDict
 
 from knoxel.config import Config, load_config
+from knoxel.config_view import ConfigView, SectionView, UndeclaredParameter  # noqa: F401  (re-exported)
 from knoxel.errors import InputError
 from knoxel.scenario import Scenario, load_scenario
 from knoxel.store import ArtifactRef, Store
@@ -94,86 +95,6 @@ class StageContext:
         return self.spec.scenario
 
 
-class UndeclaredParameter(PermissionError):
-    """A stage read a parameter it did not declare: its cache key would not hold it. Always a
-    bug in the stage, never the user's fault, so it is not a ``KnoxelError``."""
-
-
-def _declared_sections(declared: tuple[str, ...]) -> dict[str, set[str] | None]:
-    """``("learn.linkage", "sim")`` -> ``{"learn": {"linkage"}, "sim": None}`` (None: the whole section)."""
-    sections: dict[str, set[str] | None] = {}
-    for name in declared:
-        section, _, field_name = name.partition(".")
-        if not field_name:
-            sections[section] = None
-        elif sections.get(section, set()) is not None:
-            sections.setdefault(section, set()).add(field_name)
-    return sections
-
-
-class SectionView:
-    """One parameter section as a stage sees it: the fields it declared, nothing else."""
-
-    __slots__ = ("_stage", "_section", "_model", "_fields")
-
-    def __init__(self, stage: str, section: str, model: BaseModel, fields: set[str]):
-        for key, value in (("_stage", stage), ("_section", section), ("_model", model), ("_fields", frozenset(fields))):
-            object.__setattr__(self, key, value)
-
-    def __getattr__(self, name: str) -> Any:  # only reached for names that are not slots
-        if name.startswith("__"):
-            raise AttributeError(name)
-        if name not in self._fields:
-            raise UndeclaredParameter(f"stage {self._stage} reads parameter {self._section}.{name} but does not "
-                                      f"declare it (it declares {', '.join(sorted(self._fields))} of {self._section})")
-        return getattr(self._model, name)
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        raise UndeclaredParameter(f"stage {self._stage}: its parameters are read-only")
-
-
-class ConfigView:
-    """The config as a stage's code gets it: only the parameters its ``Stage.config`` declares
-    (a section declared whole is its pydantic model; a field-wise one a ``SectionView``)."""
-
-    __slots__ = ("_stage", "_config", "_sections")
-
-    def __init__(self, stage: str, config: Config, declared: tuple[str, ...]):
-        sections = _declared_sections(declared)
-        for section, fields in sections.items():
-            model = config.sections.get(section)
-            unknown = sorted((fields or set()) - set(type(model).model_fields)) if model is not None else [section]
-            if unknown:
-                raise UndeclaredParameter(f"stage {stage} declares parameters the config does not have: "
-                                          f"{', '.join(f'{section}.{u}' for u in unknown)}")
-        for key, value in (("_stage", stage), ("_config", config), ("_sections", sections)):
-            object.__setattr__(self, key, value)
-
-    def __getattr__(self, section: str) -> Any:
-        if section.startswith("__"):
-            raise AttributeError(section)
-        if section not in self._sections:
-            raise UndeclaredParameter(f"stage {self._stage} reads parameter section {section!r} but declares "
-                                      f"none of it (it declares {', '.join(sorted(self._sections)) or 'no parameters'})")
-        fields = self._sections[section]
-        model = self._config.sections[section]
-        return model if fields is None else SectionView(self._stage, section, model, fields)
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        raise UndeclaredParameter(f"stage {self._stage}: its parameters are read-only")
-
-    def values(self) -> dict[str, Any]:
-        """The declared parameters' values by declared name (what the cache key holds)."""
-        out: dict[str, Any] = {}
-        for section, fields in sorted(self._sections.items()):
-            dumped = self._config.section_dict(section)
-            if fields is None:
-                out[section] = dumped
-            else:
-                out.update({f"{section}.{f}": dumped[f] for f in sorted(fields)})
-        return out
-
-
 def _no_facts(_: Any) -> dict[str, Any]:
     return {}
 
@@ -197,6 +118,10 @@ class Stage:
     reads_scenario: bool = False
     reads_truth: bool = False
     description: str = ""
+    # runs in the sealed learner (knoxel.learn.sealed): a spawned process handed its input tables
+    # and declared parameters only; ``run`` must then be a module-level function there
+    sealed: bool = False
+    module: str = ""  # the module declaring the stage, when not its run's: its code version covers both
 
     @property
     def blind(self) -> bool:
@@ -229,7 +154,7 @@ class Stage:
         """A hash of every project module the stage's module can execute and of the package
         data those modules declare (``tasks._code``); ``root`` is the folder holding the
         project's packages (default: this one)."""
-        return code_version(self.run.__module__, root)
+        return code_version(self.module or self.run.__module__, root)
 
     def cache_key(self, spec: RunSpec | None, inputs: dict[str, ArtifactRef], params: dict[str, Any],
                   root: Path | None = None) -> str:
@@ -277,7 +202,7 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
             raise PermissionError(f"stage {stage.name} may not read evaluation-only {name}")
     code = stage.code_version()  # the code as it was when the stage started
     started = time.time()
-    outputs = stage.run(ctx)
+    outputs = _run_sealed(stage, spec, params, inputs) if stage.sealed else stage.run(ctx)
     notes = {} if stage.blind else ctx.notes  # only a seeing stage (the simulator) reports facts of its run
     manifest = {
         "inputs": {k: v.version for k, v in inputs.items()},
@@ -290,6 +215,18 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
         **({"notes": notes} if notes else {}),
     }
     return store.commit(stage.name, outputs, manifest, expected=stage.outputs), True
+
+
+def _run_sealed(stage: Stage, spec: RunSpec, params: dict[str, Any], inputs: dict[str, ArtifactRef]) -> dict[str, Any]:
+    """A sealed stage's outputs: its inputs are loaded here and handed, with its declared
+    parameters, to the sealed learner, which runs its code (``knoxel.learn.sealed``)."""
+    from knoxel.learn.sealed.runner import run_sealed
+
+    if not stage.blind or "<" in stage.run.__qualname__ or "." in stage.run.__qualname__:
+        raise ValueError(f"stage {stage.name}: a sealed stage is blind and its run a module-level function")
+    tables = {name: spec.store.load(ref) for name, ref in inputs.items()}
+    return run_sealed(f"{stage.run.__module__}:{stage.run.__qualname__}", stage.name, params,
+                      stage.config_view(spec).handed(), tables, hide=(spec.data_dir, spec.scenario_path))
 
 
 def prefect_task(stage: Stage):

@@ -1,6 +1,7 @@
 """Stage `knoxels`: one point in the conceptual space per key event (4.6-4.7)."""
 
-from knoxel.tasks._blind import BlindContext, Known
+from knoxel.learn.sealed import knoxels as code
+from knoxel.tasks._blind import Known
 from knoxel.tasks._stage import Stage
 
 
@@ -10,14 +11,8 @@ def params(known: Known) -> dict:
     return {"desk_origins": {desk: [xy[0], xy[1], top] for desk, xy in known.desks}}
 
 
-def run(ctx: BlindContext) -> dict:
-    from knoxel.knoxels import build_knoxels
-
-    origins = {k: tuple(v) for k, v in ctx.params["desk_origins"].items()}
-    return {"knoxels": build_knoxels(ctx.load("keyframes"), ctx.load("objects"), origins)}
-
-
 STAGE = Stage(
-    name="knoxels", inputs=("keyframes", "objects"), outputs=("knoxels",), config=("sim.desk_height",), params=params, run=run,
+    name="knoxels", inputs=("keyframes", "objects"), outputs=("knoxels",), config=("sim.desk_height",), params=params,
+    run=code.run, sealed=True, module=__name__,  # its code runs in the sealed learner
     description="knoxels: source/target properties and their spatial relation",
 )
