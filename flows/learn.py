@@ -9,6 +9,7 @@ from typing import Any
 from prefect import flow
 
 from knoxel.flows._trace import Trace
+from knoxel.learn.sealed.runner import learner
 from knoxel.store import ArtifactRef
 from knoxel.tasks import ORDER, WRITER, RunSpec, upstream
 
@@ -19,8 +20,9 @@ FROM_FRAMES = tuple(name for name in ORDER
 
 
 def learn_from_frames(trace: Trace) -> Trace:
-    for name in FROM_FRAMES:
-        trace.step(name)
+    with learner():  # one sealed child for the learning stages (knoxel.learn.sealed)
+        for name in FROM_FRAMES:
+            trace.step(name)
     return trace
 
 

@@ -10,7 +10,8 @@ Prefect task that
 - takes a ``RunSpec`` and the ``ArtifactRef``s of its inputs (never DataFrames),
 - keys on the content hashes of its inputs + its declared parameters + its code version,
 - loads inputs through the store, calls the pure code with exactly its declared parameters
-  (``ConfigView``), commits the outputs atomically,
+  (``ConfigView``) — a ``sealed`` stage's in the sealed learner (``knoxel.learn.sealed``), a
+  spawned process handed those tables and parameters only — commits the outputs atomically,
 - returns the ``ArtifactRef``s of its outputs.
 
 The store is the cache: a stage whose outputs for its key are in the data dir is never run

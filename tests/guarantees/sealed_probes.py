@@ -120,6 +120,12 @@ def via_stack(ctx) -> dict:
     raise LookupError(f"no run spec on the stack: {[f.function for f in inspect.stack()]}")
 
 
+def via_parent_process(ctx) -> dict:
+    """(beyond the five) the pipeline's command line and folder, read from ``/proc``."""
+    command = Path(f"/proc/{os.getppid()}/cmdline").read_bytes().split(b"\0")
+    raise Reached(f"the parent's command line: {command}")
+
+
 def report(ctx) -> dict:
     """What the sealed child is: its process, arguments, folder, environment and imports."""
     return {"pid": os.getpid(), "argv": list(sys.argv), "orig_argv": list(sys.orig_argv), "cwd": os.getcwd(),

@@ -204,6 +204,8 @@ ESCAPES = {
     "via_scenario": (LookupError, "no scenario file in sys.argv"),
     "via_simulator": (ImportError, "the sealed learner may not import knoxel.sim"),
     "via_stack": (LookupError, "no run spec on the stack"),
+    # not among the five: the pipeline's process as /proc shows it (its command line names the run)
+    "via_parent_process": (PermissionError, "may not look into another process"),
 }
 
 

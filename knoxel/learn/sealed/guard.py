@@ -31,12 +31,29 @@ def blocked(name: str) -> bool:
     return any(name == b or name.startswith(b + ".") for b in BLOCKED)
 
 
-def _refuse_imports(event: str, args: tuple) -> None:
+class SealedPath(PermissionError):
+    """A learning stage looked into another process (``/proc/<pid>``: the pipeline's command
+    line, environment and working folder)."""
+
+
+FILE_EVENTS = ("open", "os.listdir", "os.scandir")
+
+
+def _other_process(path) -> bool:
+    if isinstance(path, int) or path is None:
+        return False
+    parts = os.path.normpath(os.fsdecode(os.fspath(path))).split(os.sep)
+    return len(parts) > 2 and parts[1] == "proc" and parts[2].isdigit() and int(parts[2]) != os.getpid()
+
+
+def _refuse(event: str, args: tuple) -> None:
     # An audit hook, not a meta-path finder: a stage's code can pop a finder off sys.meta_path,
     # but no code can remove an audit hook. "import" is raised for every module that is loaded.
     if event == "import" and isinstance(args[0], str) and blocked(args[0]):
         raise SealedImport(f"the sealed learner may not import {args[0]} (a learning stage reads only "
                            f"the tables and parameters it was handed)", name=args[0])
+    if event in FILE_EVENTS and args and _other_process(args[0]):
+        raise SealedPath(f"the sealed learner may not look into another process: {args[0]}")
 
 
 def _forget_blocked_modules() -> None:
@@ -70,5 +87,5 @@ def seal() -> str:
     # a pool's worker leaves through os._exit: multiprocessing's finalizers run, atexit's do not
     Finalize(None, shutil.rmtree, args=(workdir,), kwargs={"ignore_errors": True}, exitpriority=0)
     _forget_blocked_modules()
-    sys.addaudithook(_refuse_imports)
+    sys.addaudithook(_refuse)
     return workdir
