@@ -4,6 +4,9 @@ Every path from a stage that learns to the scenario, its ``expect`` block, the
 demonstration steps or the true poses is tried, through the objects the product really
 hands to a stage (``Stage.context`` and ``Stage.parameters``, the same calls
 ``execute_stage`` makes), and each must be refused with a clear ``BlindfoldError``.
+What lies beyond the context (the store in its closure, ``sys.argv``, the stack, the
+simulator's modules) is sealed off by the process the learning stages run in:
+``test_sealed_learner.py``.
 """
 
 from __future__ import annotations

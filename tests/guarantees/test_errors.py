@@ -54,7 +54,9 @@ def test_a_missing_or_broken_stage_module_is_an_error(project_copy, fault):
     if fault == "missing":
         module.unlink()
     else:
-        module.write_text(module.read_text().replace("def run(", "def run(:"))
+        text = module.read_text()  # a learning stage's module declares its Stage; its code is in knoxel/learn/sealed
+        assert "STAGE = Stage(" in text
+        module.write_text(text.replace("STAGE = Stage(", "STAGE = Stage(:"))
     args = ("run", "scenarios/experiment1.yaml", "--data", str(project_copy / "data"), "--until", "simulate")
     quiet = _knoxel(project_copy, *args)
     assert quiet.returncode != 0
