@@ -143,7 +143,8 @@ def _edit(path: Path) -> bytes:
 
 def test_every_module_edit_reruns_exactly_the_stages_that_run_it(project_copy):
     root = project_copy.resolve()
-    stage_files = {name: _runs(STAGES[name].run.__module__, root) for name in ORDER}
+    # a stage declared in one module whose code is in another (a sealed one) runs both
+    stage_files = {name: _runs(STAGES[name].module or STAGES[name].run.__module__, root) for name in ORDER}
     base = _keys(root)
     modules = sorted({p.resolve() for pkg in PACKAGES for p in (root / pkg).rglob("*.py")})
     assert len(modules) > 60

@@ -61,7 +61,7 @@ def _code_versions(root: Path) -> dict[str, str]:
 def test_a_focal_colour_edit_changes_the_code_of_exactly_the_stages_that_read_the_table(tmp_path):
     root = copy_project(tmp_path / "project").resolve()
     colour = (root / "knoxel" / "colour.py").resolve()
-    readers = {name for name in ORDER if colour in _runs(STAGES[name].run.__module__, root)}
+    readers = {name for name in ORDER if colour in _runs(STAGES[name].module or STAGES[name].run.__module__, root)}
     assert {"knoxels", "problem"} <= readers < set(ORDER)
     before = _code_versions(root)
     table = root / "knoxel" / "focal_colours.csv"
