@@ -2,7 +2,7 @@
 #
 # `type` and `filepath` are Kedro's (kedro-datasets classes; filepath is relative to the data
 # dir given with --data). Every artifact is versioned: a stage run writes
-# <data>/<filepath>/<version>/<file> plus a manifest.json beside it (see knoxel/store.py).
+# <data>/<filepath>/<version>/<file> plus a manifest.json beside it (see knoxel/store/__init__.py).
 # `metadata.knoxel` is knoxel's own: the pandera schema a table is checked against (on write
 # and on read, see schemas/), what it is, and whether it is evaluation-only (the learner never
 # reads those; only the simulator and evaluation do). Which pipeline stage writes an artifact

@@ -110,7 +110,7 @@ def summarize(datas: list[Path]) -> tuple[list[list[str]], dict]:
         by_family.setdefault(sc.family, []).append(r)
         if not r["passed"]:
             failures.append((sc.family, sc.name, cause(r, [c.model_dump() for c in sc.reproduction.expect.concepts])))
-    from knoxel.generate import FAMILIES
+    from knoxel.evaluation.generate import FAMILIES
 
     rows = []
     for fam, rs in sorted(by_family.items(), key=lambda kv: list(FAMILIES).index(kv[0]) if kv[0] in FAMILIES else 99):
@@ -124,8 +124,8 @@ def summarize(datas: list[Path]) -> tuple[list[list[str]], dict]:
 
 def _finished_runs(runs: Path, suite: dict) -> list[dict]:
     """Sweep-like rows of the runs of a suite that wrote an outcome (a sweep not finished)."""
-    from knoxel import views
-    from knoxel.judge import judge
+    from knoxel.report import views
+    from knoxel.evaluation.judge import judge
     from knoxel.store import Store
 
     rows = []

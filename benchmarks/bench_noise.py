@@ -19,7 +19,7 @@ simulated once and its true poses reused for every camera setting; simulations a
 ``--cache`` (default ``data/bench/noise``, git-ignored) so a rerun only redoes the camera and
 learning. For every case the diagnostics say why a run failed: OMUs found vs demonstration
 steps, key frame time after the true rest time, key frame position error of the source against
-the truth, and the estimated camera noise (``knoxel.keyframes.estimate_noise``).
+the truth, and the estimated camera noise (``knoxel.perception.keyframes.estimate_noise``).
 
 The full chain (``knoxel run``: plan, execute, outcome; the whole judging rule) runs for a
 small subset (``--full-seeds`` x ``--full-sigmas``), one data dir per (scenario, seed) so a
@@ -45,9 +45,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks._table import print_table  # noqa: E402
-from knoxel.judge import judge, one_to_one  # noqa: E402
-from knoxel.keyframes import KeyframeParams, estimate_noise, extract_keyframes  # noqa: E402
-from knoxel.knoxels import build_knoxels, desk_origins  # noqa: E402
+from knoxel.evaluation.judge import judge, one_to_one  # noqa: E402
+from knoxel.perception.keyframes import KeyframeParams, estimate_noise, extract_keyframes  # noqa: E402
+from knoxel.perception.knoxels import build_knoxels, desk_origins  # noqa: E402
 from knoxel.learn import learn  # noqa: E402
 from knoxel.scenario import load_scenario  # noqa: E402
 from knoxel.sim import SimParams, observe, simulate_demonstrations  # noqa: E402

@@ -120,7 +120,7 @@ def measure_make_demo() -> dict:
     for; the scenarios side by side, one process each), then the same one at a time (``--jobs 1``)
     with the server up, the reference of what running them side by side saves. A server that a
     command uses now, or the user's own (``PREFECT_API_URL``), is not stopped: ``server`` says so."""
-    from knoxel.prefect_server import in_use
+    from knoxel.service.prefect_server import in_use
 
     if os.environ.get("PREFECT_API_URL"):
         server = "the user's server (PREFECT_API_URL)"

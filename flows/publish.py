@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 from typing import Any, Callable
 
-from knoxel import orchestrator
+from knoxel.service import orchestrator
 from knoxel.report.summary import RunSummary, slug
 from knoxel.say import warnings_logger
 
@@ -173,9 +173,9 @@ def publish_run(trace, summary: RunSummary | None = None) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------------ sweeps
 def sweep_markdown(data: dict[str, Any], data_dir: str) -> str:
-    """A sweep in markdown (the numbers of ``knoxel.sweep_history.numbers``): pass rates per
+    """A sweep in markdown (the numbers of ``knoxel.evaluation.sweep_history.numbers``): pass rates per
     scenario, family and seed, the failed runs with stage and reason, and what changed."""
-    from knoxel.sweep_history import change_lines, rate_text
+    from knoxel.evaluation.sweep_history import change_lines, rate_text
 
     verdict = ""
     if "min_pass" in data:
@@ -201,7 +201,7 @@ def sweep_markdown(data: dict[str, Any], data_dir: str) -> str:
 
 def sweep_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
     """One row per run for Prefect's table artifact: verdict, where and why it failed."""
-    from knoxel.sweep_history import failure
+    from knoxel.evaluation.sweep_history import failure
 
     rows = []
     for r in data["rows"]:
@@ -219,7 +219,7 @@ def publish_sweep(store) -> dict[str, Any]:
     markdown ``sweep-<data dir>-summary`` and table ``sweep-<data dir>-runs``. Never raises."""
     from prefect.artifacts import create_markdown_artifact, create_table_artifact
 
-    from knoxel import views
+    from knoxel.report import views
 
     pub = _Publisher()
     try:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from prefect import flow
 
-from knoxel import orchestrator
+from knoxel.service import orchestrator
 from knoxel.errors import KnoxelError
 from knoxel.flows._trace import Trace
 from knoxel.flows.publish import publish_run, run_summary
@@ -61,7 +61,7 @@ def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Tr
     pinned = stored_before(spec.store, start) if start is not None else None
     trace = Trace(spec, pinned=pinned, until=until, start=start)
     error: BaseException | None = None
-    with spec.store.in_use():  # gc removes nothing while this runs (knoxel.retention)
+    with spec.store.in_use():  # gc removes nothing while this runs (knoxel.store.retention)
         try:
             for name in ORDER:  # the order derived from the stages' declarations
                 trace.step(name)

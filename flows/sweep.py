@@ -4,7 +4,7 @@ Every run is the ``run`` flow of ``flows.run`` (the same stages, as a Prefect su
 ``<scenario>-seed-<n>``) with ``RunSpec(seed=n)``, in its own data dir
 ``DATA/<scenario>/seed-<n>/`` so that ``knoxel show ... --data DATA/<scenario>/seed-<n>``
 shows what it learned. Each run is wrapped in one Prefect task, ``sweep-run``, which judges
-the run by ``knoxel.judge.judge`` against the scenario's ``expect`` block (evaluation only:
+the run by ``knoxel.evaluation.judge.judge`` against the scenario's ``expect`` block (evaluation only:
 the learner's stages never see it) and returns the run's row, a plain dict. A run that fails
 is a row with its one-line error; the sweep goes on. The rows become the ``sweep`` artifact,
 committed into ``DATA/``.
@@ -24,7 +24,7 @@ sweep without ``PREFECT_API_URL`` hands its local workers the address of the tem
 the sweep itself runs on (``_shared_api``).
 """
 
-import knoxel.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
+import knoxel.service.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
 
 import contextlib
 import os
@@ -36,7 +36,7 @@ from typing import Any, Iterator, Literal
 from prefect import flow, task
 from prefect.cache_policies import NO_CACHE
 
-from knoxel import sweep as helpers
+from knoxel.evaluation import sweep as helpers
 from knoxel.errors import InputError
 from knoxel.store import ArtifactRef, Store
 from knoxel.tasks import RunSpec
@@ -96,8 +96,8 @@ def _artifacts(spec: RunSpec, trace, records_before: int | None) -> tuple[dict[s
 def judge_run(spec: RunSpec, name: str, trace=None, error: str = "", seconds: float = 0.0,
               records_before: int | None = None) -> dict[str, Any]:
     """The row of one run: what it learned, its outcome, the verdict by docs/scenarios.md's judging rule."""
-    from knoxel import views
-    from knoxel.judge import judge
+    from knoxel.report import views
+    from knoxel.evaluation.judge import judge
 
     store = Store(spec.data_dir)
     versions, stages = _artifacts(spec, trace, records_before)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping
 
-import knoxel.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
+import knoxel.service.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -131,7 +131,7 @@ def run(scenario: str | Path, data: str | Path = "data", overrides: Mapping[str,
     ``PREFECT_API_URL``) as the command line does."""
     from knoxel.config import load_config
     from knoxel.errors import InputError
-    from knoxel.resources import scenario_file
+    from knoxel.store.resources import scenario_file
     from knoxel.scenario import load_scenario
 
     path = scenario_file(Path(scenario))
@@ -142,7 +142,7 @@ def run(scenario: str | Path, data: str | Path = "data", overrides: Mapping[str,
     if until is not None and until not in ORDER:
         raise InputError(f"until={until!r}: unknown stage; stages: {', '.join(ORDER)}")
     spec = RunSpec(scenario_path=str(path), data_dir=str(data), overrides=dict(overrides or {}), seed=seed)
-    from knoxel.prefect_server import connect
+    from knoxel.service.prefect_server import connect
 
     connect()
     from knoxel.flows.run import run_on_store
@@ -156,7 +156,7 @@ def run(scenario: str | Path, data: str | Path = "data", overrides: Mapping[str,
 def _result(data: DataDir, trace, expect) -> RunResult:
     import pandas as pd
 
-    from knoxel import views
+    from knoxel.report import views
 
     stages = pd.DataFrame([{"stage": r.stage, "state": r.state, "seconds": round(r.seconds, 3)}
                            for r in trace.results], columns=["stage", "state", "seconds"])
@@ -169,7 +169,7 @@ def _result(data: DataDir, trace, expect) -> RunResult:
     record = store.load(refs["outcome"]) if "outcome" in refs else None
     verdict = None
     if expect is not None and "concepts" in refs:
-        from knoxel.judge import judge
+        from knoxel.evaluation.judge import judge
 
         verdict = judge(views.concepts(store, refs["concepts"]).records, record, expect)
     return RunResult(data=data, stages=stages, concepts=table("concepts"), goals=table("goals"), plan=table("plan"),

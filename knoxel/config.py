@@ -1,7 +1,7 @@
 """All tunable parameters of a run, composed from each module's own parameter model.
 
 Each default is written once, beside the algorithm that uses it (``SimParams`` in
-``knoxel.sim.params``, ``KeyframeParams`` in ``knoxel.keyframe_params``, ...), in a module that
+``knoxel.sim.params``, ``KeyframeParams`` in ``knoxel.perception.keyframe_params``, ...), in a module that
 imports nothing heavy: loading the config (every command does) imports neither the simulator,
 the planners nor the learner (``tests/guarantees/test_cheap_imports.py``). This module only
 puts them together and applies overrides given as ``section.key=value`` (the CLI's
@@ -22,7 +22,7 @@ def _sections() -> dict[str, type[BaseModel]]:
     # Imported here so that importing this module imports no section's package; the packages
     # themselves are lazy (knoxel._lazy), so a params module does not import its siblings.
     from knoxel.execution.params import ExecParams
-    from knoxel.keyframe_params import KeyframeParams
+    from knoxel.perception.keyframe_params import KeyframeParams
     from knoxel.learn.params import LearnParams
     from knoxel.planning.params import PlanningParams
     from knoxel.sim.params import SimParams

@@ -72,7 +72,7 @@ class Desk(_Strict):
 
 class ObjectKnowledge(_Strict):
     """What the robot knows of an object beforehand (shape, size, class, capacity) and the colour
-    it is given; shared by scenario files and imported recordings (``knoxel.recordings``)."""
+    it is given; shared by scenario files and imported recordings (``knoxel.store.recordings``)."""
 
     id: str = Field(pattern=r"^[A-Za-z0-9_-]+$", description="the object's name, unique in its layout")
     shape: Shape = Field(description="cube, cylinder, prism (upright equilateral triangle) or pallet")

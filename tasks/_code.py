@@ -226,7 +226,7 @@ def _unchanged(files: dict[str, list[int]]) -> bool:
 
 
 def _cache_file() -> Path:
-    from knoxel.prefect_env import prefect_home
+    from knoxel.service.prefect_env import prefect_home
 
     return prefect_home() / CACHE
 

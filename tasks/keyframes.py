@@ -6,7 +6,7 @@ from knoxel.tasks._stage import Stage
 
 def run(ctx: BlindContext) -> dict:
     from knoxel.figures.speeds import speed_figure
-    from knoxel.keyframes import extract_keyframes, object_speeds
+    from knoxel.perception.keyframes import extract_keyframes, object_speeds
 
     p = ctx.config.keyframes
     frames, objects = ctx.load("frames"), ctx.load("objects")

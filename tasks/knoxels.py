@@ -11,7 +11,7 @@ def params(known: Known) -> dict:
 
 
 def run(ctx: BlindContext) -> dict:
-    from knoxel.knoxels import build_knoxels
+    from knoxel.perception.knoxels import build_knoxels
 
     origins = {k: tuple(v) for k, v in ctx.params["desk_origins"].items()}
     return {"knoxels": build_knoxels(ctx.load("keyframes"), ctx.load("objects"), origins)}

@@ -9,7 +9,7 @@ def params(spec: RunSpec) -> dict:
 
 
 def run(ctx: StageContext) -> dict:
-    from knoxel.outcome import outcome
+    from knoxel.evaluation.outcome import outcome
 
     p = ctx.params
     record = outcome(ctx.load("final_scene"), ctx.load("final_truth"), ctx.load("concepts"), ctx.load("goals"),

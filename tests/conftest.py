@@ -7,7 +7,7 @@ pytest-xdist each worker starts its own, when a test first needs it; the tests t
 shared run from the server are in that run's xdist group, so they run beside it.
 
 A knoxel command run without PREFECT_API_URL starts knoxel's background server
-(``knoxel.prefect_server``); the session stops any that started while it ran, and a short idle
+(``knoxel.service.prefect_server``); the session stops any that started while it ran, and a short idle
 time stops them even if the session itself is killed.
 """
 
@@ -22,8 +22,8 @@ from pathlib import Path
 
 import pytest
 
-import knoxel.prefect_env  # noqa: F401  (before anything imports Prefect)
-from knoxel import prefect_server as background_server
+import knoxel.service.prefect_env  # noqa: F401  (before anything imports Prefect)
+from knoxel.service import prefect_server as background_server
 from tests.support import BIN, SCENARIOS, Runs
 
 
@@ -38,7 +38,7 @@ def pytest_sessionfinish(session):
     pytest-xdist, in the controlling process only, once every worker is done."""
     if hasattr(session.config, "workerinput"):
         return
-    from knoxel.prefect_env import prefect_home
+    from knoxel.service.prefect_env import prefect_home
 
     home = prefect_home()
     record = background_server.read_record(background_server.Files(home))

@@ -24,7 +24,7 @@ them, it does not rename them); a place is ``<desk>_place_x<mm>_y<mm>`` (``place
 After every step the robot parks (after a put-down: its base would hide the desk from the
 camera), looks at the scene with the noisy camera (``perceive_scene``, a fresh derived seed
 per look) and checks the step's effect *from what it perceives*: ``on`` / ``in`` by the
-relation prototypes of ``knoxel.relations``, where to grasp and where to set down also
+relation prototypes of ``knoxel.space.relations``, where to grasp and where to set down also
 from that look (``knoxel.execution.targets``), so the camera's noise can make it miss, and
 the next look sees that; a desk position by the ``at`` context, a pick
 by its gripper holding the object, a move by where its base is. Effects already achieved by
@@ -50,7 +50,7 @@ from knoxel.execution.params import ExecParams
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.problem import place_constant
 from knoxel.progress import progress
-from knoxel.relations import AT_CONTEXT, classify, relation_features
+from knoxel.space.relations import AT_CONTEXT, classify, relation_features
 from knoxel.execution import targets
 from knoxel.scenario import Desk
 from knoxel.sim import Body, derive_seed

@@ -5,7 +5,7 @@ One panel per chosen projection, a 2-D view of its relation domain (``on``: dx-g
 domain; coloured dots: the members of each cluster found under the projection (filled: the
 cluster became a concept, hollow: dropped); crosses: the cluster knoxels; the dashed ellipse:
 the relation prototype's region (the slice through its centre of the hyper-ellipsoid of
-``knoxel.relations``; ``at`` has no prototype).
+``knoxel.space.relations``; ``at`` has no prototype).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.patches import Ellipse  # noqa: E402
 
-from knoxel.relations import PROTOTYPES  # noqa: E402
+from knoxel.space.relations import PROTOTYPES  # noqa: E402
 from knoxel.schemas.knoxels import ORIGIN, PROPERTIES  # noqa: E402
 
 VIEWS = {"on": ("dx", "gap_z"), "in": ("ix", "iz"), "at": ("dx", "dy")}

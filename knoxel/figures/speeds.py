@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from knoxel.keyframes import KeyframeParams, Speeds  # noqa: E402
+from knoxel.perception.keyframes import KeyframeParams, Speeds  # noqa: E402
 from knoxel.schemas import Omus  # noqa: E402
 
 

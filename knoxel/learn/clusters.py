@@ -5,7 +5,7 @@ with the kept property constants of the projection it was found under (null for 
 ones; by construction every member has the same constant on a kept property).
 
 Prototype membership: a cluster found under a projection with relation domain ``on`` or
-``in`` is checked against that domain's prototype (``knoxel.relations.ON`` / ``IN``, a
+``in`` is checked against that domain's prototype (``knoxel.space.relations.ON`` / ``IN``, a
 hyper-ellipsoid in its own context); a cluster that is no member is dropped (``kept =
 false``), e.g. the red-over-green cluster of a traffic-light tower. The cluster is checked
 only against the prototype of the domain it was found in: the projection chose that domain,
@@ -42,7 +42,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from knoxel.relations import PROTOTYPES
+from knoxel.space.relations import PROTOTYPES
 from knoxel.schemas.knoxels import PROPERTIES, RELATION_DIMENSIONS
 from knoxel.schemas.learning import Clusters, Memberships, Projections
 

@@ -5,7 +5,7 @@ Three grounding types, as in the paper:
   ``instance_of``: the constant maps to the PDDL constant of the same name (identity; the
   PDDL writer is the one place that spells symbols);
 - *nearest prototype* for colours: already done when the knoxel table was built (each
-  colour constant is the nearest focal colour in HSV, ``knoxel.colour``), so the constant is
+  colour constant is the nearest focal colour in HSV, ``knoxel.perception.colour``), so the constant is
   taken as it is;
 - *prototype membership* for relations: the relation prototype a cluster knoxel is a member
   of (``knoxel.learn.clusters``) maps to the predicate of the same name; a cluster of the

@@ -12,7 +12,7 @@ class LearnParams(BaseModel):
     """Projection search, clustering and grounding parameters.
 
     Distances are measured in *context units*: the relation dimensions of a projection's
-    relation domain are weighted by that domain's context (``knoxel.relations.CONTEXTS``,
+    relation domain are weighted by that domain's context (``knoxel.space.relations.CONTEXTS``,
     w = 1 / semi_axis**2), so 1 unit is one prototype radius along every axis (e.g. 3 cm in
     dx, 1.2 cm in gap_z for ``on``; a 0.3 change of an intersection fraction for ``in``).
     """

@@ -42,7 +42,7 @@ clusters by the relation prototypes before they become concepts.
 
 Clustering under a projection: agglomerative (scipy ``linkage``/``fcluster``, criterion
 ``distance`` at ``LearnParams.distance_threshold``) in the weighted space: the relation
-dimensions weighted by the domain's context (``knoxel.relations.CONTEXTS``), every kept
+dimensions weighted by the domain's context (``knoxel.space.relations.CONTEXTS``), every kept
 discrete property dimension contributing ``discrete_weight * mismatch`` (0/1) to the squared
 distance. ``sqrt(discrete_weight) > distance_threshold`` (checked by ``LearnParams``), so two
 knoxels with different constants on a kept property are farther apart than the cut: they
@@ -78,7 +78,7 @@ from scipy.spatial.distance import pdist
 
 from knoxel.learn.clusters import cluster_mean, relation_membership
 from knoxel.learn.params import LearnParams
-from knoxel.relations import CONTEXTS, RELATION_DOMAINS, classify
+from knoxel.space.relations import CONTEXTS, RELATION_DOMAINS, classify
 from knoxel.schemas.knoxels import ORIGIN, PROPERTIES, RELATION_DIMENSIONS
 from knoxel.schemas.learning import Projections
 
@@ -214,7 +214,7 @@ def supported_events(knoxels: pd.DataFrame) -> np.ndarray:
     """Per knoxel: whether its key event put the source on or into another object.
 
     True when some object knoxel of the same (demo, keyframe) is a member of a relation
-    prototype (``knoxel.relations.classify``: ``on`` a non-pallet, ``in`` a pallet, the rule
+    prototype (``knoxel.space.relations.classify``: ``on`` a non-pallet, ``in`` a pallet, the rule
     the planner's initial state uses). Those key events are explained by a relation to an
     object; their origin knoxels do not take part in ``at`` (an absolute place is what an
     object is put down at with nothing under it)."""

@@ -41,7 +41,7 @@ from unified_planning.model.fnode import FNode
 
 from knoxel.planning.domain import PROPERTIES, RELATIONS, count_object
 from knoxel.planning.problem import ProblemObjects, WorldState, place_constant
-from knoxel.relations import AT_CONTEXT, ON
+from knoxel.space.relations import AT_CONTEXT, ON
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ def place_slots(concepts: pd.DataFrame) -> dict[str, tuple[float, float]]:
     """Place constant of every ``at`` concept's place -> the [x, y] of the slot it takes.
 
     A place is a region, not a point: an object set down there occupies the ``at`` context's
-    ellipse around it (``knoxel.relations.AT_CONTEXT``, the same region by which the initial
+    ellipse around it (``knoxel.space.relations.AT_CONTEXT``, the same region by which the initial
     state says a block is "at" a place). Two places whose regions overlap are one slot (the
     first in concept order names it), so that a plan can never put two objects a few
     millimetres apart: the slot holds one object (capacity 1)."""

@@ -1,9 +1,9 @@
 """The initial state from perception (paper 4.2: "the initial PDDL state depends on the robot's perception").
 
 ``perceive_state`` turns a perceived ``Scene`` into a ``WorldState``: every object with its
-desk, its colour grounded from the *perceived* RGB (``knoxel.colour.ground_colour``), its known
+desk, its colour grounded from the *perceived* RGB (``knoxel.perception.colour.ground_colour``), its known
 shape, class and capacity, and the initial ``on`` / ``in`` / ``at`` facts decided from the
-perceived positions and known extents by the relation prototypes of ``knoxel.relations``.
+perceived positions and known extents by the relation prototypes of ``knoxel.space.relations``.
 ``make_problem`` turns a state plus goal formulas into a unified-planning problem in either
 form of the world model.
 """
@@ -19,10 +19,10 @@ import pandas as pd
 import unified_planning.shortcuts as ups
 from unified_planning.model import Object
 
-from knoxel.colour import ground_colour
+from knoxel.perception.colour import ground_colour
 from knoxel.planning.domain import (PROPERTIES, RELATIONS, WorldModel, count_object, new_problem, reserved_names,
                                     with_supertypes)
-from knoxel.relations import AT_CONTEXT, classify, relation_features
+from knoxel.space.relations import AT_CONTEXT, classify, relation_features
 
 # A block holds one object on top; a named place holds one object (DESIGN.md).
 BLOCK_CAPACITY = 1

@@ -8,7 +8,7 @@ animated GIFs of the demonstrations and of the reproduction (``knoxel.figures.an
 Images are embedded as base64 data URIs and the CSS is inline: the page loads nothing.
 Whatever the run did not make is shown as missing, with the reason.
 
-``knoxel report --data DIR [--out FILE]`` writes it (``knoxel/commands/report.py``).
+``knoxel report --data DIR [--out FILE]`` writes it (``knoxel/cli/commands/report.py``).
 """
 
 from __future__ import annotations

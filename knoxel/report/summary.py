@@ -287,7 +287,7 @@ def _scenario_name(store: Store, artifacts: Mapping[str, str], path: str) -> str
 def candidate_paths(store: Store, path: str) -> list[Path]:
     """Where a run record's (possibly relative) scenario path may be: as given (from the
     current directory), beside the data dir, and in the project."""
-    from knoxel.prefect_env import PROJECT_ROOT
+    from knoxel.service.prefect_env import PROJECT_ROOT
 
     p = Path(path)
     if p.is_absolute():

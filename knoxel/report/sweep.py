@@ -4,7 +4,7 @@ Pass rate per scenario, per family (when the scenarios carry one) and per seed; 
 verdict, and for each failed run the stage and reason it failed; time per stage; the
 pass-rate trend across every sweep kept in the data dir and what changed between the last
 two; and a link to each run's own report (``<run dir>/report.html``, written alongside by
-``write_sweep_report``). The numbers are ``knoxel.sweep_history.numbers``, the same that
+``write_sweep_report``). The numbers are ``knoxel.evaluation.sweep_history.numbers``, the same that
 ``knoxel show sweep --json`` prints.
 """
 
@@ -48,7 +48,7 @@ def _link(href: str | None, why: str | None) -> str:
 def render(data: Mapping[str, Any], data_dir: str, links: Mapping[tuple[str, int], tuple[str | None, str | None]],
            trends: Mapping[str, bytes]) -> str:
     """The page; ``links``: (scenario, seed) -> (relative href of the run's report, or None and why)."""
-    from knoxel.sweep_history import change_lines, failure, rate_text
+    from knoxel.evaluation.sweep_history import change_lines, failure, rate_text
 
     ok = data["passed"] == data["runs"]
     verdict = f"{rate_text(data['passed'], data['runs'])} runs passed"
@@ -138,10 +138,10 @@ def write_sweep_report(store: Store, out: str | Path | None = None, movies: bool
     A run whose report cannot be written (it recorded no run, say) is linked as missing with
     the reason; the sweep page is written all the same.
     """
-    from knoxel import views
+    from knoxel.report import views
     from knoxel.report import write_report
     from knoxel.report.trend import trend_figure
-    from knoxel.sweep import one_line
+    from knoxel.evaluation.sweep import one_line
 
     ref = store.resolve("sweep")
     data = views.sweep(store, ref).json

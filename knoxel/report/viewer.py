@@ -197,7 +197,7 @@ def record_part(part: Part, scenario: Scenario, sim, out: Path, texts: dict[str,
 
 
 def _texts(store) -> dict[str, str]:
-    from knoxel import views
+    from knoxel.report import views
 
     out = {}
     try:
@@ -229,7 +229,7 @@ def scenario_of(store) -> Scenario:
     runs = store.runs()
     if not runs:
         raise InputError(f"{store.root}: no run recorded here")
-    from knoxel.resources import scenario_file
+    from knoxel.store.resources import scenario_file
 
     return load_scenario(scenario_file(runs[-1]["scenario"]))  # a relative path: as given, or a shipped one
 

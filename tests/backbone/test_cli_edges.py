@@ -21,7 +21,7 @@ def test_version_is_the_installed_projects():
 
 
 def test_generate_list_needs_no_out_and_generating_does():
-    from knoxel.generate import FAMILIES
+    from knoxel.evaluation.generate import FAMILIES
 
     r = knoxel_cli("generate", "--list")
     assert r.returncode == 0, r.stderr

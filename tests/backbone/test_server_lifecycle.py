@@ -18,16 +18,16 @@ from pathlib import Path
 
 import pytest
 
-from knoxel import prefect_server
-from knoxel.prefect_server import Files, ensure, read_record
+from knoxel.service import prefect_server
+from knoxel.service.prefect_server import Files, ensure, read_record
 
 ROOT = Path(__file__).resolve().parents[2]
 
 # A knoxel command's use of the server: connect, say where, then wait as long as told.
 CLIENT = """
 import json, sys, time
-from knoxel.prefect_server import connect, read_record, Files
-from knoxel.prefect_env import prefect_home
+from knoxel.service.prefect_server import connect, read_record, Files
+from knoxel.service.prefect_env import prefect_home
 url = connect()
 print(json.dumps({"url": url, "pid": read_record(Files(prefect_home())).pid}), flush=True)
 time.sleep(float(sys.argv[1]))
@@ -125,7 +125,7 @@ def test_two_commands_started_at_once_share_one_server(home):
     said = [_said(a), _said(b)]
     assert a.wait(60) == 0 and b.wait(60) == 0
     assert said[0] == said[1] and _answers(said[0]["url"])
-    supervisors = subprocess.run(["pgrep", "-f", f"knoxel.prefect_supervisor --home {env['PREFECT_HOME']} "],
+    supervisors = subprocess.run(["pgrep", "-f", f"knoxel.service.prefect_supervisor --home {env['PREFECT_HOME']} "],
                                  capture_output=True, text=True).stdout.split()
     assert supervisors == [str(said[0]["pid"])]
 

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from knoxel.recordings import RecordingError, import_recording, load_recording
+from knoxel.store.recordings import RecordingError, import_recording, load_recording
 from knoxel.store import Store
 from tests.support import knoxel_cli
 from tests.data_ops.helpers import FRAMES, OBJECTS, one_line_exit_2, tree

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from knoxel.judge import one_to_one
+from knoxel.evaluation.judge import one_to_one
 from knoxel.store import ArtifactRef, Store
 from tests.support import knoxel_cli, stage_states
 from tests.data_ops.helpers import EXPECTED, FRAMES, OBJECTS, tree

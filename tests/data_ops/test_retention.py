@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from knoxel.retention import DEBRIS_AGE, apply_gc, plan_gc
+from knoxel.store.retention import DEBRIS_AGE, apply_gc, plan_gc
 from knoxel.store import ArtifactRef, Catalog, Store
 from tests.data_ops.helpers import tree
 

@@ -10,7 +10,7 @@ import shutil
 import pandas as pd
 import pytest
 
-from knoxel.judge import judge
+from knoxel.evaluation.judge import judge
 from knoxel.scenario import load_scenario
 from knoxel.store import Store
 from tests.support import SCENARIOS, knoxel_cli
@@ -65,7 +65,7 @@ def test_experiment2_fills_both_pallets_from_both_desks(scenario_runs):
     assert log["observed"].all()
     picked_from = {args[1] for a, args in zip(plan.action, plan.arguments) if a.startswith("pick")}
     assert {"desk1", "desk2"} <= picked_from, plan
-    # by the simulator's truth, with the test's own geometry (not knoxel.relations): four
+    # by the simulator's truth, with the test's own geometry (not knoxel.space.relations): four
     # objects of the right shape inside each pallet
     from tests.guarantees.test_outcome import inside as own_inside
 

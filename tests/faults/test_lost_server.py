@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from knoxel import prefect_server
+from knoxel.service import prefect_server
 from tests.support import BIN, ROOT, SCENARIOS, stage_states
 from tests.faults.helpers import check_data_dir
 

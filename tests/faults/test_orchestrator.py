@@ -1,4 +1,4 @@
-"""knoxel.orchestrator in real processes, fast: a command whose server process is gone ends
+"""knoxel.service.orchestrator in real processes, fast: a command whose server process is gone ends
 with its own exit code and one line; one whose server is alive ends as it always did.
 
 The "server" is a real process whose command line names knoxel's supervisor module (which is
@@ -15,7 +15,7 @@ from tests.support import ROOT
 
 COMMAND = """
 import sys
-from knoxel import orchestrator
+from knoxel.service import orchestrator
 orchestrator.watch("http://127.0.0.1:9/api", int(sys.argv[1]))
 with orchestrator.ending_command():
     print("the work is done", flush=True)
@@ -29,7 +29,7 @@ def _command(server_pid: int, code: int) -> subprocess.CompletedProcess:
 
 
 def _server_stand_in() -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)", "knoxel.prefect_supervisor"])
+    return subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)", "knoxel.service.prefect_supervisor"])
 
 
 def test_a_gone_server_is_one_line_and_the_works_exit_code():

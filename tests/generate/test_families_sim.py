@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from knoxel.generate import FAMILIES, draw_scenario, write_suite
+from knoxel.evaluation.generate import FAMILIES, draw_scenario, write_suite
 from knoxel.store import Store
 from tests.support import knoxel_cli
 

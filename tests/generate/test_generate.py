@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 import yaml
 
-from knoxel.colour import ground_colour
-from knoxel.generate import FAMILIES, check_scenario, draw_scenario, dump, formulas, generate_suite, parse_families
+from knoxel.perception.colour import ground_colour
+from knoxel.evaluation.generate import FAMILIES, check_scenario, draw_scenario, dump, formulas, generate_suite, parse_families
 from knoxel.scenario import load_scenario, parse_scenario
 
 ALL = list(FAMILIES)
@@ -182,7 +182,7 @@ def test_family_option_parsing():
 
 
 def test_cli_writes_a_suite_that_loads_and_sweep_takes_the_folder(tmp_path):
-    from knoxel.commands.sweep import expand_scenarios
+    from knoxel.cli.commands.sweep import expand_scenarios
 
     knoxel = [str(Path(sys.executable).parent / "knoxel")]
     r = subprocess.run([*knoxel, "generate", "--out", str(tmp_path / "s"), "--count", "5", "--seed", "4",
@@ -198,7 +198,7 @@ def test_cli_writes_a_suite_that_loads_and_sweep_takes_the_folder(tmp_path):
 
 
 def test_sweep_refuses_a_folder_without_scenarios(tmp_path):
-    from knoxel.commands.sweep import expand_scenarios
+    from knoxel.cli.commands.sweep import expand_scenarios
     from knoxel.errors import InputError
 
     (tmp_path / "empty").mkdir()

@@ -172,24 +172,24 @@ TABLE = {
     "knoxel/planning/problem.py": {"domain", "problem", "plan", "execute", "outcome"},
     # the measured camera's module set: the simulator records body states for it, the camera stage renders
     "knoxel/sim/camera.py": {"simulate", "camera", "scene", "execute"},
-    "knoxel/relations.py": {"knoxels", "projections", "clusters", "concepts", "domain", "problem", "plan", "execute",
+    "knoxel/space/relations.py": {"knoxels", "projections", "clusters", "concepts", "domain", "problem", "plan", "execute",
                             "outcome"},
     # the camera stage rebuilds the demonstration's robot to render it
     "knoxel/sim/robot.py": {"simulate", "camera", "scene", "execute"},
-    "knoxel/outcome.py": {"outcome"},
+    "knoxel/evaluation/outcome.py": {"outcome"},
     # the simulator's modules take pybullet from it; knoxel/sim/__init__.py no longer calls it (lazy package)
     "knoxel/sim/_quiet.py": {"simulate", "camera", "scene", "execute"},
     # every stage loads the config, whose parameter modules sit in lazy packages: their __init__ runs it
     "knoxel/_lazy.py": set(ORDER),
-    "knoxel/keyframe_params.py": set(ORDER),  # the config's keyframes section
+    "knoxel/perception/keyframe_params.py": set(ORDER),  # the config's keyframes section
     # imported only inside a function (the stage's run, not at the top of any module): still counts
-    "knoxel/keyframes.py": {"keyframes"},
+    "knoxel/perception/keyframes.py": {"keyframes"},
     "knoxel/planning/planners.py": {"plan", "execute"},
     # re-exported by a lazy package (PEP 562) and imported from it inside the stages' run functions
     "knoxel/sim/reproduction.py": {"simulate", "camera", "scene", "execute"},
     "knoxel/execution/executor.py": {"execute"},
     "knoxel/learn/words.py": {"concepts"},
-    "knoxel/cli.py": set(),
+    "knoxel/cli/__init__.py": set(),
     "knoxel/report/html.py": set(),
     "flows/run.py": set(),
 }
@@ -245,7 +245,7 @@ def test_a_remembered_code_version_follows_every_edit(project_copy):
     key = f"{project_copy.resolve()}|{stage.run.__module__}"
     assert _code._read_cache()[key]["version"] == before  # remembered for the next command
     assert stage.code_version(project_copy) == before
-    path = project_copy / "knoxel" / "outcome.py"
+    path = project_copy / "knoxel" / "evaluation" / "outcome.py"
     old = path.read_bytes()
     i = old.index(b'"""') + 3  # the first character of the module's docstring
     path.write_bytes(old[:i] + (b"x" if old[i:i + 1] != b"x" else b"y") + old[i + 1:])

@@ -60,11 +60,11 @@ def _code_versions(root: Path) -> dict[str, str]:
 
 def test_a_focal_colour_edit_changes_the_code_of_exactly_the_stages_that_read_the_table(tmp_path):
     root = copy_project(tmp_path / "project").resolve()
-    colour = (root / "knoxel" / "colour.py").resolve()
+    colour = (root / "knoxel" / "perception" / "colour.py").resolve()
     readers = {name for name in ORDER if colour in _runs(STAGES[name].run.__module__, root)}
     assert {"knoxels", "problem"} <= readers < set(ORDER)
     before = _code_versions(root)
-    table = root / "knoxel" / "focal_colours.csv"
+    table = root / "knoxel" / "perception" / "focal_colours.csv"
     table.write_text(table.read_text().replace("yellow,60,", "yellow,200,"))
     after = _code_versions(root)
     assert {n for n in ORDER if after[n] != before[n]} == readers
@@ -82,7 +82,7 @@ def test_every_data_file_of_the_package_is_declared_by_the_module_that_reads_it(
             continue
         module = ".".join(source.relative_to(package.parent).with_suffix("").parts)
         declared |= {(source.parent / f).resolve() for f in importlib.import_module(module).PACKAGE_DATA}
-    # the catalog and the scenarios are shipped for the commands (knoxel.resources), not read by
+    # the catalog and the scenarios are shipped for the commands (knoxel.store.resources), not read by
     # a stage's code: a stage's key holds the scenario facts it reads, the catalog only says where
     # versions are and which schema checks them
     not_code = {package / "catalog.yaml", package / "scenarios", package / "tasks", package / "flows", package / "schemas"}
@@ -129,7 +129,7 @@ def edited_runs(tmp_path_factory, prefect_server):
         figure_only = _run(root, data)
     finally:
         figure.write_text(old)
-    table = root / "knoxel" / "focal_colours.csv"
+    table = root / "knoxel" / "perception" / "focal_colours.csv"
     old = _edited(table, "yellow,60,", "yellow,200,")
     try:
         colour = _run(root, data)

@@ -52,7 +52,7 @@ def test_the_unpacked_wheel_runs_from_another_folder(wheel, tmp_path):
     for d in (elsewhere, home):
         d.mkdir()
     zipfile.ZipFile(wheel).extractall(site)
-    where = _run(site, elsewhere, "import knoxel, knoxel.prefect_env as p, knoxel.store as s; "
+    where = _run(site, elsewhere, "import knoxel, knoxel.service.prefect_env as p, knoxel.store as s; "
                  "print(knoxel.__file__); print(p.prefect_home()); print(s.CATALOG_PATH)", home)
     assert where.returncode == 0, where.stderr
     package, prefect_home, catalog = (Path(line) for line in where.stdout.split())
@@ -64,6 +64,6 @@ def test_the_unpacked_wheel_runs_from_another_folder(wheel, tmp_path):
     for command in ("params", "artifacts"):
         r = _run(site, elsewhere, f"from knoxel.cli import app; sys.argv = ['knoxel', '{command}']; app()", home)
         assert r.returncode == 0 and r.stdout.strip(), r.stderr
-    shipped = _run(site, elsewhere, "from knoxel.resources import scenario_file; "
+    shipped = _run(site, elsewhere, "from knoxel.store.resources import scenario_file; "
                    "print(scenario_file('scenarios/experiment1.yaml'))", home)
     assert Path(shipped.stdout.strip()).is_relative_to(site)

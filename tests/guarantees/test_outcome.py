@@ -1,8 +1,8 @@
 """Point 6 of issue 14: the outcome checked independently, F3 and F4 on small scenes.
 
 The expected relations and goal values are computed here with a few lines of geometry from
-the objects' centres and extents (not with ``knoxel.relations``, ``judge`` or the planning
-code) and compared with ``knoxel.outcome.outcome`` on the exact poses (its "truth" side)
+the objects' centres and extents (not with ``knoxel.space.relations``, ``judge`` or the planning
+code) and compared with ``knoxel.evaluation.outcome.outcome`` on the exact poses (its "truth" side)
 and on the same scene seen with a little camera noise (its "perceived" side).
 """
 
@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from knoxel.outcome import outcome
+from knoxel.evaluation.outcome import outcome
 from knoxel.planning.params import PlanningParams
 from tests.planning.scenes import DESK_TOP, GREEN, RED, YELLOW, block, concepts, pallet, scene_of
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from knoxel.errors import StoreBusyError
-from knoxel.retention import apply_gc, plan_gc
+from knoxel.store.retention import apply_gc, plan_gc
 from knoxel.store import Store
 from tests.support import SCENARIOS
 from tests.faults.helpers import check_data_dir, start_cli
@@ -39,7 +39,7 @@ def _leased(data: Path, name: str, host: str, pid: int, expires_in: float) -> Pa
 
 def _sweep_in_another_process(data: Path) -> None:
     """A real second process opens the store (which sweeps dead staging) and runs gc."""
-    code = ("import sys; from knoxel.store import Store; from knoxel.retention import apply_gc, plan_gc; "
+    code = ("import sys; from knoxel.store import Store; from knoxel.store.retention import apply_gc, plan_gc; "
             "s = Store(sys.argv[1]); apply_gc(s, plan_gc(s, 1))")
     subprocess.run([sys.executable, "-c", code, str(data)], check=True, timeout=120)
 

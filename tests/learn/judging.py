@@ -1,4 +1,4 @@
-"""The judging rule of docs/scenarios.md for the learner's tests: knoxel.judge on concept tables."""
+"""The judging rule of docs/scenarios.md for the learner's tests: knoxel.evaluation.judge on concept tables."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import json
 
 import pandas as pd
 
-from knoxel.judge import one_to_one as _one_to_one
+from knoxel.evaluation.judge import one_to_one as _one_to_one
 
 
 def as_dicts(concepts: pd.DataFrame) -> list[dict]:

@@ -4,8 +4,8 @@ A tiny kinematic world: objects rest on a desk (top at ``DESK_TOP`` m), steps pu
 on another, into a pallet at a spot, or at a desk place; after each step there is a key
 frame at which every object's position is observed with Gaussian noise. The knoxels of a key
 frame are (moved object, every other object of the desk) plus (moved object, desk origin),
-with relation columns from ``knoxel.relations.relation_features`` and colour constants from
-``knoxel.colour.ground_colour``, as the real pipeline makes them.
+with relation columns from ``knoxel.space.relations.relation_features`` and colour constants from
+``knoxel.perception.colour.ground_colour``, as the real pipeline makes them.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from knoxel.colour import ground_colour
-from knoxel.relations import relation_features
+from knoxel.perception.colour import ground_colour
+from knoxel.space.relations import relation_features
 from knoxel.schemas.knoxels import ORIGIN, Knoxels
 
 DESK_TOP = 0.75

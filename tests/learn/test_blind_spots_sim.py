@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from knoxel.judge import judge, one_to_one
-from knoxel.keyframes import KeyframeParams, extract_keyframes
-from knoxel.knoxels import build_knoxels, desk_origins, ground_objects
+from knoxel.evaluation.judge import judge, one_to_one
+from knoxel.perception.keyframes import KeyframeParams, extract_keyframes
+from knoxel.perception.knoxels import build_knoxels, desk_origins, ground_objects
 from knoxel.learn import learn
 from knoxel.scenario import load_scenario
 from knoxel.sim import SimParams, observe, simulate_demonstrations

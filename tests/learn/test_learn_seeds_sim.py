@@ -9,9 +9,9 @@ import json
 
 import pytest
 
-from knoxel.judge import one_to_one
-from knoxel.keyframes import KeyframeParams, extract_keyframes
-from knoxel.knoxels import build_knoxels, desk_origins
+from knoxel.evaluation.judge import one_to_one
+from knoxel.perception.keyframes import KeyframeParams, extract_keyframes
+from knoxel.perception.knoxels import build_knoxels, desk_origins
 from knoxel.learn import learn
 from knoxel.scenario import load_scenario
 from knoxel.sim import SimParams, observe, simulate_demonstrations

@@ -1,4 +1,4 @@
-"""The conceptual space (knoxel.space) and HSV colour grounding (knoxel.colour)."""
+"""The conceptual space (knoxel.space) and HSV colour grounding (knoxel.perception.colour)."""
 
 import colorsys
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from knoxel.colour import FOCAL_COLOURS, FOCAL_HUES, HSV, HSV_CONTEXT, ground_colour, rgb_to_hsv
-from knoxel.relations import ON
+from knoxel.perception.colour import FOCAL_COLOURS, FOCAL_HUES, HSV, HSV_CONTEXT, ground_colour, rgb_to_hsv
+from knoxel.space.relations import ON
 from knoxel.space import Context, Domain, Prototype, differences, discrete_mismatch, distance, nearest_prototype
 
 
@@ -37,7 +37,7 @@ def test_unsaturated_colours_ground_to_achromatic_prototypes(rgb, name):
 
 
 def test_focal_colour_table_is_data():
-    from knoxel.colour import load_focal_colours
+    from knoxel.perception.colour import load_focal_colours
 
     protos = load_focal_colours("name,hue_deg,saturation,value,w_hue,w_saturation,w_value\n"
                                 "red,0,1,1,1,0.2,0.2\ncyan,180,1,1,1,0.2,0.2\n")

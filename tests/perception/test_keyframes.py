@@ -1,11 +1,11 @@
-"""OMUs and key frames on synthetic demonstrations with eq. (2) noise (knoxel.keyframes)."""
+"""OMUs and key frames on synthetic demonstrations with eq. (2) noise (knoxel.perception.keyframes)."""
 
 import numpy as np
 import pandas as pd
 import pytest
 from pydantic import ValidationError
 
-from knoxel.keyframes import KeyframeParams, Speeds, extract_keyframes, find_omus, frame_step, object_speeds
+from knoxel.perception.keyframes import KeyframeParams, Speeds, extract_keyframes, find_omus, frame_step, object_speeds
 from tests.perception.perception_synth import CUBE, Z1, add_noise, make_demo, pallet_like_demo, traffic_light_demo
 from knoxel.schemas import Keyframes, Omus
 

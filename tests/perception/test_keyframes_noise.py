@@ -1,11 +1,11 @@
 """Graceful degradation under camera noise: the learner measures the noise in the recording
-and adapts the key frame extraction to it (``knoxel.keyframes.estimate_noise``, ``adapted``)."""
+and adapts the key frame extraction to it (``knoxel.perception.keyframes.estimate_noise``, ``adapted``)."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from knoxel.keyframes import KeyframeParams, adapted, estimate_noise, extract_keyframes, object_speeds
+from knoxel.perception.keyframes import KeyframeParams, adapted, estimate_noise, extract_keyframes, object_speeds
 from tests.perception.perception_synth import add_noise, pallet_like_demo, traffic_light_demo
 
 

@@ -11,8 +11,8 @@ import pytest
 
 pytest.importorskip("pybullet")
 
-from knoxel.keyframes import extract_keyframes  # noqa: E402
-from knoxel.knoxels import build_knoxels, desk_origins  # noqa: E402
+from knoxel.perception.keyframes import extract_keyframes  # noqa: E402
+from knoxel.perception.knoxels import build_knoxels, desk_origins  # noqa: E402
 from knoxel.scenario import load_scenario  # noqa: E402
 from knoxel.sim.camera import observe  # noqa: E402
 from knoxel.sim.demonstrate import simulate_demonstrations  # noqa: E402

@@ -1,4 +1,4 @@
-"""Knoxels from key frames (knoxel.knoxels), and the speed figure (knoxel.figures.speeds)."""
+"""Knoxels from key frames (knoxel.perception.knoxels), and the speed figure (knoxel.figures.speeds)."""
 
 import io
 
@@ -6,10 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import knoxel.knoxels as knoxels_module
+import knoxel.perception.knoxels as knoxels_module
 from knoxel.figures.speeds import speed_figure
-from knoxel.keyframes import extract_keyframes, object_speeds
-from knoxel.knoxels import build_knoxels, desk_origins, ground_objects
+from knoxel.perception.keyframes import extract_keyframes, object_speeds
+from knoxel.perception.knoxels import build_knoxels, desk_origins, ground_objects
 from knoxel.scenario import Desk
 from knoxel.space import Context, Domain, discrete_mismatch, distance
 from tests.perception.perception_synth import CUBE, DESK_TOP, Z1, add_noise, traffic_light_demo

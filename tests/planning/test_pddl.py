@@ -279,7 +279,7 @@ def test_no_declared_type_is_empty_for_a_shipped_scenario(name, tmp_path):
 
 
 def test_no_declared_type_is_empty_for_the_generated_families(tmp_path):
-    from knoxel.generate import FAMILIES, generate_suite
+    from knoxel.evaluation.generate import FAMILIES, generate_suite
     from knoxel.scenario import parse_scenario
 
     for i, doc in enumerate(generate_suite(list(FAMILIES), len(FAMILIES), seed=21)):

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from knoxel.store import Store
-from knoxel.sweep import COLUMNS, same_results
+from knoxel.evaluation.sweep import COLUMNS, same_results
 from tests.service.sweeps import EXPERIMENT1, SEEDS, run_sweep
 from tests.support import BIN, SCENARIOS, knoxel_cli
 
@@ -145,7 +145,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
 ])
 def test_the_command_checks_its_input_before_running(tmp_path, kwargs, message):
     """The same checks as above, in process (the CLI turns each InputError into one line and exit 2)."""
-    from knoxel.commands.sweep import _inputs
+    from knoxel.cli.commands.sweep import _inputs
     from knoxel.errors import InputError
 
     args = {"scenarios": [EXPERIMENT1], "seeds": SEEDS, "data": tmp_path / "d", "runner": "sequential",
@@ -156,7 +156,7 @@ def test_the_command_checks_its_input_before_running(tmp_path, kwargs, message):
 
 
 def test_the_command_gives_the_flow_absolute_paths(tmp_path, monkeypatch):
-    from knoxel.commands.sweep import _inputs
+    from knoxel.cli.commands.sweep import _inputs
 
     monkeypatch.chdir(tmp_path)
     params = _inputs([EXPERIMENT1], "1..3", Path("d"), "dask", None, ["planning.timeout=5"])

@@ -6,7 +6,7 @@ import pytest
 
 from knoxel.errors import InputError
 from knoxel.store import Catalog, Store
-from knoxel import sweep as helpers
+from knoxel.evaluation import sweep as helpers
 
 
 @pytest.mark.parametrize("text, seeds", [("1..3", [1, 2, 3]), ("4", [4]), ("1..2,7,2", [1, 2, 7]), (" 0 .. 1 ", [0, 1])])

@@ -6,8 +6,8 @@ numbers are written out by hand.
 
 import pytest
 
-from knoxel import sweep as helpers
-from knoxel.sweep_history import SweepVersion, changes, failure, numbers
+from knoxel.evaluation import sweep as helpers
+from knoxel.evaluation.sweep_history import SweepVersion, changes, failure, numbers
 
 
 def _row(scenario, seed, family="", passed=True, error="", **verdict):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from knoxel.keyframes import extract_keyframes
+from knoxel.perception.keyframes import extract_keyframes
 from knoxel.scenario import Desk, SceneObject, parse_scenario
 from knoxel.sim import Robot, SimParams, World, observe, simulate_demonstration
 

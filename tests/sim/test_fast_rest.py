@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from knoxel.keyframes import KeyframeParams, extract_keyframes
+from knoxel.perception.keyframes import KeyframeParams, extract_keyframes
 from knoxel.sim import SimParams, observe, simulate_demonstrations
 
 CREEP = 0.00002  # m/s: a bound of the reference's resting creep (0.014 mm/s measured)

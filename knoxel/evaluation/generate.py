@@ -37,7 +37,7 @@ from typing import Callable, Iterable
 import numpy as np
 import yaml
 
-from knoxel.colour import ground_colour
+from knoxel.perception.colour import ground_colour
 from knoxel.learn.params import LearnParams
 from knoxel.scenario import parse_scenario
 

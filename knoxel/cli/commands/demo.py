@@ -4,7 +4,7 @@ Scenarios are independent (each its own data dir), so with more than one they ru
 side, each in a process of its own, up to ``--jobs`` at a time (default: one per core): a flow
 is one Python thread, and one at a time left the second core idle. The summaries still print
 in the order the scenarios were given, each once it and those before it are done. Every
-process uses the one background Prefect server (``knoxel.prefect_server``), so each run is in
+process uses the one background Prefect server (``knoxel.service.prefect_server``), so each run is in
 Prefect's UI as it is when run alone. ``--jobs 1`` (and ``--debug``, which needs the
 traceback in this process) runs them one after another in this process.
 
@@ -140,7 +140,7 @@ def side_by_side(specs: list, workers: int) -> Iterator[Finished | Broke]:
 
 def _report(scenario: Path, spec, finished: Finished) -> None:
     """Print one scenario's stage table and summary; raise ``GoalNotReached`` after them if it missed."""
-    from knoxel import views
+    from knoxel.report import views
     from knoxel.cli import _check_goal, _print_stage_table, out
 
     _print_stage_table(finished, f"{scenario}  (data: {spec.data_dir}, {finished.seconds:.0f} s)", outputs=False)
@@ -188,7 +188,7 @@ def register(app: typer.Typer) -> None:
         code, starting = 0, None
         try:
             if workers > 1:
-                from knoxel.prefect_server import start_soon
+                from knoxel.service.prefect_server import start_soon
 
                 starting = start_soon()  # the server starts while the specs are made and the workers start up
                 out.print(f"running {len(checked)} scenarios side by side, {workers} at a time; each is reported "

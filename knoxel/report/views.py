@@ -135,7 +135,7 @@ def summary_view(learned: list[dict[str, Any]], result: dict[str, Any], expect=N
                      f"{result.get('replans')} replans;  goal satisfied: perceived {result.get('goal_satisfied')}, "
                      f"true {result.get('goal_satisfied_truth')};  relations {result.get('relations')}")
     if expect is not None:
-        from knoxel.judge import judge
+        from knoxel.evaluation.judge import judge
 
         verdict = judge(learned, result, expect)
         failed = [k for k, v in verdict.items() if k != "passed" and not v]
@@ -146,7 +146,7 @@ def summary_view(learned: list[dict[str, Any]], result: dict[str, Any], expect=N
 
 def sweep_versions(store: Store, upto: str | None = None):
     """Every sweep in the data dir, oldest first (up to and including version ``upto``)."""
-    from knoxel.sweep_history import SweepVersion
+    from knoxel.evaluation.sweep_history import SweepVersion
 
     out = []
     for v in store.versions("sweep"):
@@ -158,8 +158,8 @@ def sweep_versions(store: Store, upto: str | None = None):
 
 
 def sweep(store: Store, ref: ArtifactRef) -> View:
-    """The sweep's numbers (``knoxel.sweep_history.numbers``) and its rows: what the sweep report shows."""
-    from knoxel.sweep_history import change_lines, numbers
+    """The sweep's numbers (``knoxel.evaluation.sweep_history.numbers``) and its rows: what the sweep report shows."""
+    from knoxel.evaluation.sweep_history import change_lines, numbers
 
     versions = sweep_versions(store, ref.version)
     data = numbers(versions, store.manifest(ref).get("min_pass"))

@@ -11,13 +11,13 @@ import sys
 from pathlib import Path
 from typing import Any, Optional
 
-import knoxel.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
+import knoxel.service.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
-from knoxel.commands import flag
+from knoxel.cli.commands import flag
 from knoxel.errors import InputError, KnoxelError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -87,7 +87,7 @@ def _checked_overrides(sets: Optional[list[str]]) -> dict[str, Any]:
 
 def _checked_scenario(scenario: Path):
     """The scenario file's path and its scenario, once it is known good (no Prefect yet)."""
-    from knoxel.resources import scenario_file
+    from knoxel.store.resources import scenario_file
     from knoxel.scenario import load_scenario
 
     path = scenario_file(scenario)  # a shipped scenario by name, from any working folder
@@ -104,7 +104,7 @@ def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
 
 def _connect() -> None:
     """The shared background Prefect server (or the user's PREFECT_API_URL), once the input is known good."""
-    from knoxel.prefect_server import connect
+    from knoxel.service.prefect_server import connect
 
     connect()
 
@@ -178,7 +178,7 @@ def _stored_inputs(spec, start: str) -> None:
 def _print_verdict(spec, trace) -> None:
     """The summary `knoxel demo` prints per scenario: concepts, plan, goal, and the verdict by
     docs/scenarios.md's judging rule when the scenario has an ``expect`` block."""
-    from knoxel import views
+    from knoxel.report import views
 
     if "outcome" not in trace.refs:
         return
@@ -199,7 +199,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
                                             "are not run, their outputs are those of the data dir's latest run"),
         debug: bool = DEBUG) -> None:
     """Run the whole chain for SCENARIO: simulate, learn, plan, execute, check; print the verdict."""
-    from knoxel.orchestrator import ending_command
+    from knoxel.service.orchestrator import ending_command
 
     with ending_command():  # a lost Prefect server: one line, the work's exit code, no wait
         try:
@@ -230,7 +230,7 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
           version: Optional[list[str]] = typer.Option(None, "--version", help="pin an input: ARTIFACT=VERSION"),
           set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
     """Run one stage alone on stored inputs (those of the latest run, or pinned ones)."""
-    from knoxel.orchestrator import ending_command
+    from knoxel.service.orchestrator import ending_command
 
     with ending_command():  # a lost Prefect server: one line, the work's exit code, no wait
         try:
@@ -296,7 +296,7 @@ def show(artifact: str = typer.Argument(..., help="artifact name, or `concepts` 
     """Print an artifact: a readable table, or JSON records with --json."""
     try:
         from knoxel.store import Store
-        from knoxel import views
+        from knoxel.report import views
 
         store = Store(data)
         ref = store.current(artifact, version)
@@ -342,7 +342,7 @@ def params() -> None:
     out.print(t)
 
 
-from knoxel.commands import register_all  # noqa: E402
+from knoxel.cli.commands import register_all  # noqa: E402
 
 register_all(app)
 

@@ -2,7 +2,7 @@
 
 Prefect's home is ``prefect_home()`` (the one place that decides where it is), telemetry is
 off and no network is needed. The commands that run flows share one local background server
-(``knoxel.prefect_server``) unless ``PREFECT_API_URL`` is set, in which case that server is
+(``knoxel.service.prefect_server``) unless ``PREFECT_API_URL`` is set, in which case that server is
 used. Anything the user already set in the environment wins.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
 
 def default_home() -> Path:

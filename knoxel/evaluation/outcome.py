@@ -2,7 +2,7 @@
 
 The goal is each concept's formula as chosen before planning (the ``goals`` table), grounded
 over the scene's objects by the same code that wrote the planner's goal, and evaluated in the
-state that the scene gives (``knoxel.planning``: relations from ``knoxel.relations``) with
+state that the scene gives (``knoxel.planning``: relations from ``knoxel.space.relations``) with
 unified-planning's simulator. No second definition of F3/F4 exists.
 """
 

@@ -4,12 +4,12 @@ At each key frame the OMU's source is paired with every other object at the same
 with the workdesk origin as a virtual target, so a desk with n objects gives n - 1 object
 knoxels plus one origin knoxel per key frame. A knoxel's dimensions are the source's and the
 target's properties (``schemas.knoxels.PROPERTIES``: colour, shape, class) and the relation
-dimensions of ``knoxel.relations.relation_features`` (dx, dy, dz, gap_z, ix, iy, iz), computed
+dimensions of ``knoxel.space.relations.relation_features`` (dx, dy, dz, gap_z, ix, iy, iz), computed
 from the positions averaged at the key frame and the objects' known extents. The origin
 target is a point (extent 0) whose property columns all hold ``ORIGIN``.
 
 Colour is perceived: the camera's RGB is turned into HSV and grounded to the nearest focal
-colour prototype (``knoxel.colour.ground_colour``); shape and class are known constants.
+colour prototype (``knoxel.perception.colour.ground_colour``); shape and class are known constants.
 
 How discrete property values take part in distances: a property dimension holds a grounded
 constant (a symbol), not a number. Comparing two knoxels on it contributes 0 when the two
@@ -28,8 +28,8 @@ from typing import Iterable, Mapping
 import numpy as np
 import pandas as pd
 
-from knoxel.colour import ground_colour, rgb_to_hsv
-from knoxel.relations import relation_features
+from knoxel.perception.colour import ground_colour, rgb_to_hsv
+from knoxel.space.relations import relation_features
 from knoxel.schemas import Keyframes, Knoxels, Objects
 from knoxel.schemas.knoxels import ORIGIN, RELATION_DIMENSIONS
 

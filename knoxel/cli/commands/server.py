@@ -1,6 +1,6 @@
 """`knoxel server status|start|stop`: the background Prefect server the other commands share.
 
-The commands that run flows start it themselves when none is running (``knoxel.prefect_server``);
+The commands that run flows start it themselves when none is running (``knoxel.service.prefect_server``);
 it stops by itself after KNOXEL_SERVER_IDLE_TIMEOUT seconds without a command. With
 PREFECT_API_URL set, knoxel uses that server and these commands only say so.
 """
@@ -13,7 +13,7 @@ from typing import Optional
 
 import typer
 
-from knoxel.commands import flag
+from knoxel.cli.commands import flag
 
 from knoxel.errors import KnoxelError
 
@@ -43,8 +43,8 @@ def _describe(record) -> str:
 @server_app.command()
 def status(debug: bool = flag("--debug", "show tracebacks")) -> None:
     """Whether the background server runs, where, and whether it answers (exit 1 if not running)."""
-    from knoxel.prefect_env import prefect_home
-    from knoxel.prefect_server import status as server_status
+    from knoxel.service.prefect_env import prefect_home
+    from knoxel.service.prefect_server import status as server_status
 
     if _user_url():
         return
@@ -61,7 +61,7 @@ def status(debug: bool = flag("--debug", "show tracebacks")) -> None:
 def start(idle: Optional[float] = typer.Option(None, "--idle", help="seconds without a command before it stops"),
           debug: bool = flag("--debug", "show tracebacks")) -> None:
     """Start the background server now (or find the running one)."""
-    from knoxel.prefect_server import ensure
+    from knoxel.service.prefect_server import ensure
 
     if _user_url():
         return
@@ -74,7 +74,7 @@ def start(idle: Optional[float] = typer.Option(None, "--idle", help="seconds wit
 @server_app.command()
 def stop() -> None:
     """Stop the background server."""
-    from knoxel.prefect_server import stop as server_stop
+    from knoxel.service.prefect_server import stop as server_stop
 
     record = server_stop()
     typer.echo("no knoxel Prefect server was running" if record is None else f"stopped: pid {record.pid}, {record.url}")

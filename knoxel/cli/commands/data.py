@@ -2,11 +2,11 @@
 and keep a data dir from growing without bound.
 
 - ``knoxel import FRAMES.csv|FRAMES.parquet OBJECTS.yaml --data DIR``: check a recording
-  (``knoxel.recordings``) and commit it as new versions of ``frames`` and ``objects``.
+  (``knoxel.store.recordings``) and commit it as new versions of ``frames`` and ``objects``.
 - ``knoxel learn --data DIR``: the learning stages (keyframes -> concepts) on the current
   ``frames`` and ``objects`` (those of the latest import or run, or pinned ones); the desks
   come from the manifest of the ``objects`` version, so no scenario file is needed.
-- ``knoxel gc --data DIR --keep N [--dry-run]``: drop old versions (``knoxel.retention``).
+- ``knoxel gc --data DIR --keep N [--dry-run]``: drop old versions (``knoxel.store.retention``).
 
 Errors follow ``knoxel.cli``: one line on stderr, exit code 2 for bad input.
 """
@@ -18,7 +18,7 @@ from typing import Optional
 
 import typer
 
-from knoxel.commands import flag
+from knoxel.cli.commands import flag
 
 from knoxel.errors import InputError, KnoxelError
 
@@ -40,7 +40,7 @@ def import_(frames: Path = typer.Argument(..., help="object tracks: a .csv or .p
     """Import a recording (tracks + object properties) as new versions of frames and objects."""
     cli = _cli()
     try:
-        from knoxel.recordings import import_recording
+        from knoxel.store.recordings import import_recording
         from knoxel.store import Store
 
         r = import_recording(Store(data), frames, objects)
@@ -75,7 +75,7 @@ def learn(data: Path = _DATA,
         if not Path(data).is_dir():
             raise InputError(f"--data {data}: no such data dir; import a recording first (`knoxel import`)")
         from knoxel.config import load_config
-        from knoxel.recordings import recording_desks
+        from knoxel.store.recordings import recording_desks
         from knoxel.store import Store
 
         store = Store(data)
@@ -108,7 +108,7 @@ def gc(data: Path = _DATA,
             raise InputError(f"--keep {keep}: must be at least 1")
         if not Path(data).is_dir():
             raise InputError(f"--data {data}: no such data dir")
-        from knoxel.retention import apply_gc, human, plan_gc
+        from knoxel.store.retention import apply_gc, human, plan_gc
         from knoxel.store import Store
 
         store = Store(data)

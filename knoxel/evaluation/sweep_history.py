@@ -18,7 +18,7 @@ from typing import Any, Mapping, Sequence
 
 import pandas as pd
 
-from knoxel.sweep import below_min_pass
+from knoxel.evaluation.sweep import below_min_pass
 
 NO_FAMILY = ""
 _STAGE_ERROR = re.compile(r"^stage (?P<stage>[a-z_]+): (?P<reason>.*)$")

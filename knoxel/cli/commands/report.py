@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from knoxel.commands import flag
+from knoxel.cli.commands import flag
 
 
 def register(app: typer.Typer) -> None:

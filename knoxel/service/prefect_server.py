@@ -1,6 +1,6 @@
 """The local Prefect server that knoxel commands share: found, health-checked, started, stopped.
 
-The first command that runs a flow starts ``knoxel.prefect_supervisor`` in the background; later
+The first command that runs a flow starts ``knoxel.service.prefect_supervisor`` in the background; later
 commands find it through its record, check its health and use it, so no command pays for a
 server start of its own. A user's ``PREFECT_API_URL`` wins over all of this.
 
@@ -34,12 +34,12 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from knoxel.errors import InputError, KnoxelError
-from knoxel.prefect_env import prefect_home
+from knoxel.service.prefect_env import prefect_home
 
 IDLE_ENV = "KNOXEL_SERVER_IDLE_TIMEOUT"
 DEFAULT_IDLE_TIMEOUT = 1800.0  # s without a command before the background server stops itself
 START_TIMEOUT = 180.0  # s a loaded 2-core machine may need for the server's first start (migrations)
-SUPERVISOR = "knoxel.prefect_supervisor"
+SUPERVISOR = "knoxel.service.prefect_supervisor"
 
 
 class ServerError(KnoxelError):
@@ -271,7 +271,7 @@ def connect(home: Path | None = None) -> str:
     With ``PREFECT_API_URL`` set, that server is used and nothing is started. Otherwise the
     background server is found or started, and this process holds it until it exits.
     """
-    from knoxel import orchestrator
+    from knoxel.service import orchestrator
 
     user = os.environ.get("PREFECT_API_URL")
     if user:

@@ -41,7 +41,7 @@ PACKAGE_DATA = (FOCAL_COLOURS_FILE,)  # read by this module: part of the code ve
 def load_focal_colours(text: str | None = None) -> tuple[Prototype, ...]:
     """The focal colour prototypes of the table (``text``: CSV content; default: the shipped file)."""
     if text is None:
-        text = resources.files("knoxel").joinpath(FOCAL_COLOURS_FILE).read_text(encoding="utf-8")
+        text = resources.files(__package__).joinpath(FOCAL_COLOURS_FILE).read_text(encoding="utf-8")
     rows = list(csv.DictReader(text.splitlines()))
     if not rows:
         raise ValueError(f"{FOCAL_COLOURS_FILE}: no focal colours")

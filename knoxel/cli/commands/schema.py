@@ -11,7 +11,7 @@ import json
 
 import typer
 
-from knoxel.commands import flag
+from knoxel.cli.commands import flag
 
 KINDS = ("scenario",)
 

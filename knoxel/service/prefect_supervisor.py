@@ -1,8 +1,8 @@
 """The background Prefect server's own process: the API and UI in-process, and its idle watchdog.
 
-    python -m knoxel.prefect_supervisor --home DIR --port PORT --idle SECONDS
+    python -m knoxel.service.prefect_supervisor --home DIR --port PORT --idle SECONDS
 
-Started (detached) by ``knoxel.prefect_server``; never by hand. The Prefect server runs in this
+Started (detached) by ``knoxel.service.prefect_server``; never by hand. The Prefect server runs in this
 very process (uvicorn, Prefect's ``create_app``), so there is no child to orphan: whatever ends
 this process ends the server. The watchdog ends it after ``--idle`` seconds in which no knoxel
 command used it, so a command killed with SIGKILL cannot leave it running forever: the kernel
@@ -18,7 +18,7 @@ import threading
 import time
 from pathlib import Path
 
-from knoxel.prefect_server import Files, read_record, try_exclusive
+from knoxel.service.prefect_server import Files, read_record, try_exclusive
 
 
 def is_idle(files: Files, idle: float, now: float) -> bool:

@@ -1,4 +1,4 @@
-"""`knoxel generate`: a suite of scenario files drawn from concept families (``knoxel.generate``).
+"""`knoxel generate`: a suite of scenario files drawn from concept families (``knoxel.evaluation.generate``).
 
     knoxel generate --out scenarios/generated --count 24 --seed 1 [--families tower,sort_colour]
 
@@ -13,7 +13,7 @@ from typing import Optional
 
 import typer
 
-from knoxel.commands import flag
+from knoxel.cli.commands import flag
 
 
 def register(app: typer.Typer) -> None:
@@ -30,7 +30,7 @@ def register(app: typer.Typer) -> None:
         from knoxel.cli import _fail, out as console
 
         try:
-            from knoxel import generate as g
+            from knoxel.evaluation import generate as g
             from knoxel.errors import InputError
 
             if list_:

@@ -1,4 +1,4 @@
-"""The parameters of key frame extraction (``knoxel.keyframes``), apart from its algorithm.
+"""The parameters of key frame extraction (``knoxel.perception.keyframes``), apart from its algorithm.
 
 Their own module so that the config learns the defaults without importing what the algorithm
 needs (statsmodels, pandera).

@@ -1,12 +1,12 @@
 """EVALUATION ONLY: pure helpers of the regression sweep (no Prefect, no simulator).
 
 A sweep runs each scenario for each seed as a full run, each in its own data dir
-``DATA/<scenario>/seed-<n>/``, judges every run by the rule of docs/scenarios.md (``knoxel.judge``) and
+``DATA/<scenario>/seed-<n>/``, judges every run by the rule of docs/scenarios.md (``knoxel.evaluation.judge``) and
 keeps one row per run in the ``sweep`` artifact (``schemas/sweep.py``). This module holds
 what that needs besides the running itself: the seed ranges of the command line, the run
 dirs, one row per run (judged, or failed with its one-line error), the table, the pass
 rate per scenario, and ``--min-pass`` (below it the sweep raises ``BelowMinPass``). What a
-sweep's history says is ``knoxel.sweep_history``.
+sweep's history says is ``knoxel.evaluation.sweep_history``.
 """
 
 from __future__ import annotations

@@ -45,7 +45,7 @@ def expand_scenarios(scenarios: list[Path]) -> list[Path]:
 def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address: Optional[str],
             sets: Optional[list[str]], min_pass: float = 1.0) -> dict[str, Any]:
     """The sweep flow's parameters, checked (InputError / ScenarioError, exit 2) before anything runs."""
-    from knoxel import sweep as helpers
+    from knoxel.evaluation import sweep as helpers
     from knoxel.cli import _overrides
     from knoxel.errors import InputError
 
@@ -70,7 +70,7 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
 def sweep_table(df, title: str):
     from rich.table import Table
 
-    from knoxel.sweep import VERDICT
+    from knoxel.evaluation.sweep import VERDICT
 
     t = Table(title=title, title_justify="left")
     for c, j in (("scenario", "left"), ("seed", "right"), ("verdict", "left"), ("formulas", "left"),
@@ -104,7 +104,7 @@ def register(app: typer.Typer) -> None:
 
             _connect()
             from knoxel.flows.sweep import sweep as sweep_flow
-            from knoxel.sweep import BelowMinPass
+            from knoxel.evaluation.sweep import BelowMinPass
 
             try:
                 df = sweep_flow(**params)
@@ -119,9 +119,9 @@ def register(app: typer.Typer) -> None:
     def _print_sweep(data: Path, runner: str, address: Optional[str], version: Optional[str],
                      seconds: Optional[float] = None) -> None:
         from knoxel.store import Store
-        from knoxel.sweep import pass_rate_lines
-        from knoxel.sweep_history import change_lines
-        from knoxel import views
+        from knoxel.evaluation.sweep import pass_rate_lines
+        from knoxel.evaluation.sweep_history import change_lines
+        from knoxel.report import views
 
         store = Store(data)
         ref = store.resolve("sweep", version)

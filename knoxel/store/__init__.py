@@ -44,7 +44,7 @@ if TYPE_CHECKING:  # imported where used: a warm run reads manifests only, never
     import pandas as pd
     from kedro.io import DataCatalog
 
-CATALOG_PATH = Path(__file__).resolve().parent / "catalog.yaml"  # package data (in the repo: a link to ../catalog.yaml)
+CATALOG_PATH = Path(__file__).resolve().parents[1] / "catalog.yaml"  # package data (in the repo: a link to ../catalog.yaml)
 MANIFEST = "manifest.json"
 STAGING = ".staging"
 RUNS = "runs"

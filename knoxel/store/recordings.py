@@ -16,7 +16,7 @@ and desk height go into the manifest's ``params``, where the learning stages fin
 ``RecordingError`` naming the file, where (a YAML key path, or a line/row and a column) and
 what is wrong; the CLI prints it as one line and exits with code 2.
 
-No Prefect here; ``knoxel.commands.data`` runs the learning stages on the imported versions.
+No Prefect here; ``knoxel.cli.commands.data`` runs the learning stages on the imported versions.
 """
 
 from __future__ import annotations

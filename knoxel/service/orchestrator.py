@@ -75,7 +75,7 @@ def lost() -> bool:
 
 
 def _gone(t: _Target) -> bool:
-    from knoxel.prefect_server import healthy, is_supervisor
+    from knoxel.service.prefect_server import healthy, is_supervisor
 
     if t.pid is not None:
         return not is_supervisor(t.pid)
@@ -163,7 +163,7 @@ def _hard_exit(code: int) -> None:
         print(incomplete_line(), file=sys.stderr, flush=True)
         sys.stdout.flush()
     finally:
-        from knoxel.prefect_server import touch_last_use
+        from knoxel.service.prefect_server import touch_last_use
 
         touch_last_use()
         os._exit(code)

@@ -69,7 +69,7 @@ import pandas as pd
 from pandera.typing import Series
 from statsmodels.nonparametric.smoothers_lowess import lowess
 
-from knoxel.keyframe_params import KeyframeParams  # re-exported: the stage and the figures read it here
+from knoxel.perception.keyframe_params import KeyframeParams  # re-exported: the stage and the figures read it here
 from knoxel.schemas import Frames, Keyframes, Omus
 from knoxel.schemas._base import Table, col
 
