@@ -30,9 +30,12 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
-# The top-level packages of this project; imports of anything else (the standard library,
+# The top-level package of this project; imports of anything else (the standard library,
 # numpy, prefect, ...) are versioned by the environment, not by the code version.
-PROJECT_PACKAGES = ("knoxel", "tasks", "flows", "schemas")
+PROJECT_PACKAGES = ("knoxel",)
+# Subpackages whose source lies outside knoxel/ in the repo (pyproject.toml's package-dir, which
+# a test checks this against): knoxel.tasks is tasks/ in the repo and knoxel/tasks/ installed.
+PACKAGE_DIRS = {"knoxel.tasks": "tasks", "knoxel.flows": "flows", "knoxel.schemas": "schemas"}
 DATA_DECLARATION = "PACKAGE_DATA"  # the module-level name that lists the data files a module reads
 CACHE = "code-versions.json"  # code versions remembered across commands, in knoxel's state folder
 
@@ -46,12 +49,17 @@ def project_root() -> Path:
 
 def module_file(name: str, root: Path) -> Path | None:
     """The source file of project module ``name`` under ``root``; None if it is not one."""
-    if name.split(".")[0] not in PROJECT_PACKAGES:
+    parts = name.split(".")
+    if parts[0] not in PROJECT_PACKAGES:
         return None
-    base = root.joinpath(*name.split("."))
-    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
-        if candidate.is_file():
-            return candidate
+    bases = [root.joinpath(*parts)]
+    mapped = PACKAGE_DIRS.get(".".join(parts[:2]))
+    if mapped is not None:  # installed inside knoxel/, or in the repo's own folder
+        bases.append(root.joinpath(mapped, *parts[2:]))
+    for base in bases:
+        for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+            if candidate.is_file():
+                return candidate
     return None
 
 

@@ -39,12 +39,13 @@ from pydantic import BaseModel, ConfigDict
 
 from knoxel.errors import ArtifactError, InputError, KnoxelError, StageError, StoreBusyError
 from knoxel.say import warnings_logger
+from knoxel.store.resources import CATALOG
 
 if TYPE_CHECKING:  # imported where used: a warm run reads manifests only, never a table
     import pandas as pd
     from kedro.io import DataCatalog
 
-CATALOG_PATH = Path(__file__).resolve().parents[1] / "catalog.yaml"  # package data (in the repo: a link to ../catalog.yaml)
+CATALOG_PATH = CATALOG  # package data (knoxel.store.resources)
 MANIFEST = "manifest.json"
 STAGING = ".staging"
 RUNS = "runs"

@@ -1,8 +1,8 @@
-"""Files shipped inside the package: the catalog and the scenarios (package data).
+"""Files shipped with the package: the catalog and the scenarios (package data).
 
-In the repo they are the top-level ``catalog.yaml`` and ``scenarios/`` (``knoxel/catalog.yaml``
-and ``knoxel/scenarios`` are links to them); in an installed knoxel they are copies inside
-the package, so ``knoxel run scenarios/experiment1.yaml`` works from any working folder.
+In the repo they are the top-level ``catalog.yaml`` and ``scenarios/``; an installed knoxel has
+copies of them inside the package, in ``knoxel/_shipped/`` (pyproject.toml's package-dir maps the
+repo's top folder there), so ``knoxel run scenarios/experiment1.yaml`` works from any working folder.
 """
 
 from __future__ import annotations
@@ -10,8 +10,10 @@ from __future__ import annotations
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1]  # the knoxel package
-SCENARIOS = PACKAGE / "scenarios"
-
+_INSTALLED = PACKAGE / "_shipped"
+SHIPPED = _INSTALLED if _INSTALLED.is_dir() else PACKAGE.parent  # else a source checkout: the repo's top folder
+CATALOG = SHIPPED / "catalog.yaml"
+SCENARIOS = SHIPPED / "scenarios"
 
 def scenario_file(path: str | Path) -> Path:
     """``path`` if it exists; else the shipped scenario it names (``scenarios/NAME.yaml``,

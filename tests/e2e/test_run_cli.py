@@ -112,7 +112,7 @@ def test_a_run_perception_passes_and_the_truth_fails_exits_1(fooled):
 
 
 def test_demo_and_sweeps_fail_it_too(fooled):
-    from flows.sweep import judge_run
+    from knoxel.flows.sweep import judge_run
     from knoxel.evaluation.sweep import progress_line
     from knoxel.tasks import RunSpec
 

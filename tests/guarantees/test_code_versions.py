@@ -22,17 +22,11 @@ import pytest
 from knoxel.tasks import ORDER, STAGES
 from knoxel.store import ArtifactRef
 from tests.support import ROOT
-from tests.guarantees.copies import PACKAGES, copy_project, knoxel_in
+from tests.guarantees.copies import PACKAGES, copy_project, knoxel_in, source_file
 
 # ------------------------------------------------------------------ the test's own import graph
 def _file_of(name: str, root: Path) -> Path | None:
-    if name.split(".")[0] not in PACKAGES:
-        return None
-    base = root.joinpath(*name.split("."))
-    for f in (Path(f"{base}.py"), base / "__init__.py"):
-        if f.is_file():
-            return f
-    return None
+    return source_file(name, root)
 
 
 def _bytecode_imports(path: Path, package: str) -> set[str]:
@@ -111,7 +105,7 @@ def _runs(module: str, root: Path) -> set[Path]:
             todo += [(n, True) for n in _bytecode_imports(f, pkg)]
         else:  # a package passed through: what its own top-level code uses
             todo += [(n, True) for n in _bytecode_run_at_import(f, pkg)]
-    return {f.resolve() for f in files.values()}  # tasks/ is also reached as knoxel/tasks/ (a link)
+    return {f.resolve() for f in files.values()}
 
 
 def _downstream(direct: set[str]) -> set[str]:

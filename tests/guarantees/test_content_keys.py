@@ -82,10 +82,10 @@ def test_every_data_file_of_the_package_is_declared_by_the_module_that_reads_it(
             continue
         module = ".".join(source.relative_to(package.parent).with_suffix("").parts)
         declared |= {(source.parent / f).resolve() for f in importlib.import_module(module).PACKAGE_DATA}
-    # the catalog and the scenarios are shipped for the commands (knoxel.store.resources), not read by
-    # a stage's code: a stage's key holds the scenario facts it reads, the catalog only says where
-    # versions are and which schema checks them
-    not_code = {package / "catalog.yaml", package / "scenarios", package / "tasks", package / "flows", package / "schemas"}
+    # the catalog and the scenarios are shipped for the commands (knoxel.store.resources, in
+    # knoxel/_shipped/ once installed), not read by a stage's code: a stage's key holds the scenario
+    # facts it reads, the catalog only says where versions are and which schema checks them
+    not_code = {package / "_shipped"}
     shipped = set()
     for folder, dirs, files in os.walk(package):
         here = Path(folder)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tomllib
 import zipfile
 from pathlib import Path
 
@@ -35,7 +36,8 @@ def test_the_wheel_claims_one_top_level_name_and_ships_its_data(wheel):
     assert tops == {"knoxel"}
     top_level = next(n for n in names if n.endswith("top_level.txt"))
     assert zipfile.ZipFile(wheel).read(top_level).decode().split() == ["knoxel"]
-    for needed in ("knoxel/catalog.yaml", "knoxel/scenarios/experiment1.yaml", "knoxel/scenarios/experiment2.yaml",
+    for needed in ("knoxel/_shipped/catalog.yaml", "knoxel/_shipped/scenarios/experiment1.yaml",
+                   "knoxel/_shipped/scenarios/experiment2.yaml", "knoxel/perception/focal_colours.csv",
                    "knoxel/tasks/__init__.py", "knoxel/tasks/outcome.py", "knoxel/flows/run.py",
                    "knoxel/schemas/__init__.py"):
         assert needed in names, needed
@@ -67,3 +69,29 @@ def test_the_unpacked_wheel_runs_from_another_folder(wheel, tmp_path):
     shipped = _run(site, elsewhere, "from knoxel.store.resources import scenario_file; "
                    "print(scenario_file('scenarios/experiment1.yaml'))", home)
     assert Path(shipped.stdout.strip()).is_relative_to(site)
+
+
+def _setuptools() -> dict:
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+
+
+def test_the_listed_packages_are_the_folders_of_the_repo():
+    """Discovery does not follow package-dir mappings, so pyproject.toml lists the packages: a
+    package folder missing from the list would be missing from every plain install."""
+    mapped = {name: folder for name, folder in _setuptools()["package-dir"].items() if folder != "."}
+    folders = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "knoxel").rglob("__init__.py")}
+    for name, folder in mapped.items():
+        folders |= {".".join((name, *p.parent.relative_to(ROOT / folder).parts)) for p in (ROOT / folder).rglob("__init__.py")}
+    assert set(_setuptools()["packages"]) - {"knoxel._shipped"} == folders
+
+
+def test_the_code_versions_map_the_same_folders_as_the_install():
+    from knoxel.tasks import _code
+
+    assert _code.PACKAGE_DIRS == {name: folder for name, folder in _setuptools()["package-dir"].items() if folder != "."}
+
+
+def test_the_repo_has_no_symbolic_link():
+    """tasks/, flows/, schemas/, catalog.yaml and scenarios/ reach the package through pyproject.toml."""
+    r = subprocess.run(["git", "ls-files", "-s"], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert [line for line in r.stdout.splitlines() if line.startswith("120000")] == []
