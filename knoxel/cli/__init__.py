@@ -2,17 +2,25 @@
 
 Every user-facing fault ends as one line on stderr and a non-zero exit code (2 for bad
 input such as a broken scenario or an unknown version); ``--debug`` shows the traceback.
+``reported`` is the one place that happens, for these commands and those of ``knoxel.cli.commands``.
+
+What the commands of ``knoxel.cli.commands`` use (the CLI's public interface): ``reported``,
+``line_and_code``, the consoles ``out`` and ``err``, the options ``DATA``, ``SET`` and ``DEBUG``,
+``parse_overrides``, ``checked_overrides``, ``checked_scenario``, ``connect``,
+``print_stage_table``, ``check_goal`` and ``goal_failure``.
 """
 
 from __future__ import annotations
 
 import json
 import sys
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Iterator, Optional
 
 import knoxel.service.prefect_env  # noqa: F401  (Prefect's settings before Prefect is imported)
 
+import click
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -64,7 +72,20 @@ def _fail(e: BaseException, debug: bool) -> None:
     raise typer.Exit(code)
 
 
-def _overrides(sets: Optional[list[str]]) -> dict[str, Any]:
+@contextmanager
+def reported(debug: bool = False) -> Iterator[None]:
+    """The CLI's one error handler: a fault in the block ends the command as one line on stderr
+    and its exit code (``line_and_code``); with ``debug`` it is raised as is (the traceback).
+    The command line's own endings (``typer.Exit``, a usage error) pass through untouched."""
+    try:
+        yield
+    except (typer.Exit, typer.Abort, click.ClickException):
+        raise
+    except Exception as e:  # noqa: BLE001 - one line for the user
+        _fail(e, debug)
+
+
+def parse_overrides(sets: Optional[list[str]]) -> dict[str, Any]:
     from knoxel.config import parse_value
 
     result = {}
@@ -76,16 +97,16 @@ def _overrides(sets: Optional[list[str]]) -> dict[str, Any]:
     return result
 
 
-def _checked_overrides(sets: Optional[list[str]]) -> dict[str, Any]:
+def checked_overrides(sets: Optional[list[str]]) -> dict[str, Any]:
     """The ``--set`` overrides, once the config they make is known good (no Prefect yet)."""
     from knoxel.config import load_config
 
-    overrides = _overrides(sets)
+    overrides = parse_overrides(sets)
     load_config(overrides)
     return overrides
 
 
-def _checked_scenario(scenario: Path):
+def checked_scenario(scenario: Path):
     """The scenario file's path and its scenario, once it is known good (no Prefect yet)."""
     from knoxel.store.resources import scenario_file
     from knoxel.scenario import load_scenario
@@ -95,21 +116,21 @@ def _checked_scenario(scenario: Path):
 
 
 def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
-    path, _ = _checked_scenario(scenario)
-    overrides = _checked_overrides(sets)
+    path, _ = checked_scenario(scenario)
+    overrides = checked_overrides(sets)
     from knoxel.tasks import RunSpec
 
     return RunSpec(scenario_path=str(path), data_dir=str(data), overrides=overrides)
 
 
-def _connect() -> None:
+def connect() -> None:
     """The shared background Prefect server (or the user's PREFECT_API_URL), once the input is known good."""
-    from knoxel.service.prefect_server import connect
+    from knoxel.service.prefect_server import connect as connect_server
 
-    connect()
+    connect_server()
 
 
-def _print_stage_table(trace, title: str, outputs: bool = True) -> None:
+def print_stage_table(trace, title: str, outputs: bool = True) -> None:
     # The heading is its own soft-wrapped line: a table title is wrapped to the table's width, which
     # cuts a long scenario path in two and leaves no line a script can grep for.
     out.print(title, soft_wrap=True, markup=False, highlight=False)
@@ -151,7 +172,7 @@ def goal_failure(rec: dict) -> str | None:
     return None
 
 
-def _check_goal(spec, trace) -> None:
+def check_goal(spec, trace) -> None:
     """Raise ``GoalNotReached`` when the run judged its outcome and the goal does not hold, as
     perceived or by the simulator's truth (``goal_failure``).
 
@@ -202,7 +223,7 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
     from knoxel.service.orchestrator import ending_command
 
     with ending_command():  # a lost Prefect server: one line, the work's exit code, no wait
-        try:
+        with reported(debug):
             from knoxel.tasks import ORDER
 
             for opt, name in (("--until", until), ("--from", start)):
@@ -213,15 +234,13 @@ def run(scenario: Path = typer.Argument(..., help="scenario YAML file"), data: P
             spec = _spec(scenario, data, set_)
             if start is not None:
                 _stored_inputs(spec, start)
-            _connect()
+            connect()
             from knoxel.flows.run import run_on_store
 
             trace = run_on_store(spec, until, start)
-            _print_stage_table(trace, f"knoxel run {scenario}  (data: {data})")
+            print_stage_table(trace, f"knoxel run {scenario}  (data: {data})")
             _print_verdict(spec, trace)
-            _check_goal(spec, trace)
-        except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
-            _fail(e, debug)
+            check_goal(spec, trace)
 
 
 @app.command()
@@ -233,7 +252,7 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
     from knoxel.service.orchestrator import ending_command
 
     with ending_command():  # a lost Prefect server: one line, the work's exit code, no wait
-        try:
+        with reported(debug):
             from knoxel.tasks import STAGES
 
             if name not in STAGES:
@@ -248,13 +267,11 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
                 pins[art] = v
             for art in STAGES[name].inputs:  # a missing or unknown version fails here, before any flow run
                 spec.store.current(art, pins.get(art))
-            _connect()
+            connect()
             from knoxel.flows.run import stage_on_store
 
             trace = stage_on_store(spec, name, pins)
-            _print_stage_table(trace, f"knoxel stage {name}  (data: {data})")
-        except (KnoxelError, Exception) as e:  # noqa: BLE001
-            _fail(e, debug)
+            print_stage_table(trace, f"knoxel stage {name}  (data: {data})")
 
 
 @app.command()
@@ -265,7 +282,7 @@ def versions(artifact: str = typer.Argument(..., help="artifact name (see `knoxe
     The current version is the one the most recent run or single stage used or made (what
     `show`, `stage` and the Python API read by default), which after a rerun that found an
     earlier result need not be the newest on disk."""
-    try:
+    with reported(debug):
         from knoxel.store import ArtifactRef, Store
 
         store = Store(data)
@@ -279,8 +296,6 @@ def versions(artifact: str = typer.Argument(..., help="artifact name (see `knoxe
             rows = "" if m.get("rows") is None else f"{m['rows']} rows"
             mark = "  [current]" if v == current else ""
             print(f"{v}  {m.get('stage', '')}  {rows}  params={_short(m.get('params'))}{mark}")
-    except (KnoxelError, Exception) as e:  # noqa: BLE001
-        _fail(e, debug)
 
 
 def _short(params: Any) -> str:
@@ -294,7 +309,7 @@ def show(artifact: str = typer.Argument(..., help="artifact name, or `concepts` 
          limit: int = typer.Option(40, "--limit", help="table rows to print (JSON prints all)"),
          debug: bool = DEBUG) -> None:
     """Print an artifact: a readable table, or JSON records with --json."""
-    try:
+    with reported(debug):
         from knoxel.store import Store
         from knoxel.report import views
 
@@ -312,8 +327,6 @@ def show(artifact: str = typer.Argument(..., help="artifact name, or `concepts` 
             print(json.dumps(payload.records if payload.json is None else payload.json, indent=2, default=str))
         else:
             payload.print(out, limit=limit)
-    except (KnoxelError, Exception) as e:  # noqa: BLE001
-        _fail(e, debug)
 
 
 @app.command()

@@ -20,7 +20,7 @@ import typer
 
 from knoxel.cli.commands import flag
 
-from knoxel.errors import InputError, KnoxelError
+from knoxel.errors import InputError
 
 
 _DATA = typer.Option(Path("data"), "--data", help="the data dir artifacts are versioned in")
@@ -39,7 +39,7 @@ def import_(frames: Path = typer.Argument(..., help="object tracks: a .csv or .p
             data: Path = _DATA, debug: bool = _DEBUG) -> None:
     """Import a recording (tracks + object properties) as new versions of frames and objects."""
     cli = _cli()
-    try:
+    with cli.reported(debug):
         from knoxel.store.recordings import import_recording
         from knoxel.store import Store
 
@@ -49,8 +49,6 @@ def import_(frames: Path = typer.Argument(..., help="object tracks: a .csv or .p
         print(f"{state}: {refs}  ({r.frames} frame rows, {r.demonstrations} demonstrations, "
               f"{r.objects} objects; {r.seconds:.1f} s)")
         print(f"next: knoxel learn --data {data}")
-    except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
-        cli._fail(e, debug)
 
 
 # ------------------------------------------------------------------------------------ learn
@@ -61,7 +59,7 @@ def learn(data: Path = _DATA,
           debug: bool = _DEBUG) -> None:
     """Run the learning stages (keyframes -> concepts) on the current frames and objects."""
     cli = _cli()
-    try:
+    with cli.reported(debug):
         from knoxel.flows.learn import FROM_FRAMES
 
         if until is not None and until not in FROM_FRAMES:
@@ -81,19 +79,17 @@ def learn(data: Path = _DATA,
         store = Store(data)
         refs = {n: store.current(n, pins.get(n)) for n in ("frames", "objects")}
         desks, height = recording_desks(store, refs["objects"])
-        overrides = cli._overrides(set_)
+        overrides = cli.parse_overrides(set_)
         if height is not None:
             overrides.setdefault("sim.desk_height", height)
         load_config(overrides)
-        cli._connect()
+        cli.connect()
         from knoxel.flows.learn import RecordingSpec, learn_recording
 
         spec = RecordingSpec(scenario_path=f"(recording {refs['frames']}, {refs['objects']})",
                                        data_dir=str(data), overrides=overrides, desks=desks)
         trace = learn_recording(spec, refs, until)
-        cli._print_stage_table(trace, f"knoxel learn  (data: {data}; {refs['frames']}, {refs['objects']})")
-    except (KnoxelError, Exception) as e:  # noqa: BLE001
-        cli._fail(e, debug)
+        cli.print_stage_table(trace, f"knoxel learn  (data: {data}; {refs['frames']}, {refs['objects']})")
 
 
 # ------------------------------------------------------------------------------------ gc
@@ -103,7 +99,7 @@ def gc(data: Path = _DATA,
        debug: bool = _DEBUG) -> None:
     """Drop old versions: keep the newest N per artifact and runs, and all they were made from."""
     cli = _cli()
-    try:
+    with cli.reported(debug):
         if keep < 1:
             raise InputError(f"--keep {keep}: must be at least 1")
         if not Path(data).is_dir():
@@ -122,8 +118,6 @@ def gc(data: Path = _DATA,
         print(f"{verb} {counts['version']} versions, {counts['run']} run records, {counts['debris']} debris; "
               f"{'would free' if dry_run else 'freed'} {human(freed)}; kept {len(plan.kept_versions)} versions, "
               f"{len(plan.kept_runs)} run records")
-    except (KnoxelError, Exception) as e:  # noqa: BLE001
-        cli._fail(e, debug)
 
 
 def register(app) -> None:

@@ -49,10 +49,10 @@ def cores() -> int:
 
 
 def _run(spec) -> Finished:
-    from knoxel.cli import _connect
+    from knoxel.cli import connect
     from knoxel.flows.run import run as run_flow
 
-    _connect()
+    connect()
     started = time.time()
     trace = run_flow(spec)
     return Finished(refs=trace.refs, results=trace.results, seconds=time.time() - started)
@@ -141,11 +141,11 @@ def side_by_side(specs: list, workers: int) -> Iterator[Finished | Broke]:
 def _report(scenario: Path, spec, finished: Finished) -> None:
     """Print one scenario's stage table and summary; raise ``GoalNotReached`` after them if it missed."""
     from knoxel.report import views
-    from knoxel.cli import _check_goal, _print_stage_table, out
+    from knoxel.cli import check_goal, print_stage_table, out
 
-    _print_stage_table(finished, f"{scenario}  (data: {spec.data_dir}, {finished.seconds:.0f} s)", outputs=False)
+    print_stage_table(finished, f"{scenario}  (data: {spec.data_dir}, {finished.seconds:.0f} s)", outputs=False)
     views.summary(spec.store, finished, spec.scenario.reproduction.expect).print(out)
-    _check_goal(spec, finished)  # after the summary, so a scenario that missed its goal is shown, then fails
+    check_goal(spec, finished)  # after the summary, so a scenario that missed its goal is shown, then fails
 
 
 def register(app: typer.Typer) -> None:
@@ -159,23 +159,21 @@ def register(app: typer.Typer) -> None:
         """Run each scenario end to end into DATA/<scenario name>, side by side, and print a summary per scenario in the order given."""
         from contextlib import closing
 
-        from knoxel.cli import _checked_overrides, _checked_scenario, _fail, err, line_and_code, out
+        from knoxel.cli import checked_overrides, checked_scenario, err, line_and_code, out, reported
         from knoxel.errors import InputError
 
         def say(scenario: Path, line: str) -> None:
             named = line if line.startswith(str(scenario)) else f"{scenario}: {line}"  # input errors name their file
             err.print(f"knoxel: {named}", markup=False, highlight=False, soft_wrap=True)
 
-        try:
+        with reported(debug):
             if jobs is not None and jobs < 1:
                 raise InputError(f"--jobs {jobs}: expected a number of processes, 1 or more")
-            overrides = _checked_overrides(set_)
-        except Exception as e:  # noqa: BLE001
-            _fail(e, debug)
+            overrides = checked_overrides(set_)
         checked, bad = [], 0
         for scenario in scenarios:
             try:
-                checked.append((scenario, *_checked_scenario(scenario)))
+                checked.append((scenario, *checked_scenario(scenario)))
             except Exception as e:  # noqa: BLE001
                 if debug:
                     raise
@@ -186,39 +184,38 @@ def register(app: typer.Typer) -> None:
 
         workers = 1 if debug else min(jobs or cores(), len(checked))
         code, starting = 0, None
-        try:
-            if workers > 1:
-                from knoxel.service.prefect_server import start_soon
+        with reported(debug):
+            try:
+                if workers > 1:
+                    from knoxel.service.prefect_server import start_soon
 
-                starting = start_soon()  # the server starts while the specs are made and the workers start up
-                out.print(f"running {len(checked)} scenarios side by side, {workers} at a time; each is reported "
-                          "once it and those before it are done", soft_wrap=True, highlight=False)
-            from knoxel.tasks import RunSpec  # imports Prefect
+                    starting = start_soon()  # the server starts while the specs are made and the workers start up
+                    out.print(f"running {len(checked)} scenarios side by side, {workers} at a time; each is reported "
+                              "once it and those before it are done", soft_wrap=True, highlight=False)
+                from knoxel.tasks import RunSpec  # imports Prefect
 
-            specs = [RunSpec(scenario_path=str(path), data_dir=str(Path(data) / loaded.name), overrides=overrides)
-                     for _, path, loaded in checked]
-            if workers > 1:
-                outcomes = side_by_side(specs, workers)
-            else:
-                outcomes = (_run(s) if debug else _outcome(s) for s in specs)
-            with closing(outcomes):
-                for (scenario, *_), spec, result in zip(checked, specs, outcomes):
-                    try:
-                        if isinstance(result, Broke):
-                            say(scenario, result.line)
-                            code = max(code, result.exit_code)
-                        else:
-                            _report(scenario, spec, result)
-                    except Exception as e:  # noqa: BLE001 - a goal not reached, an unreadable outcome
-                        if debug:
-                            raise
-                        line, c = line_and_code(e)
-                        say(scenario, line)
-                        code = max(code, c)
-        except Exception as e:  # noqa: BLE001
-            _fail(e, debug)
-        finally:
-            if starting is not None:
-                starting.join()
+                specs = [RunSpec(scenario_path=str(path), data_dir=str(Path(data) / loaded.name), overrides=overrides)
+                         for _, path, loaded in checked]
+                if workers > 1:
+                    outcomes = side_by_side(specs, workers)
+                else:
+                    outcomes = (_run(s) if debug else _outcome(s) for s in specs)
+                with closing(outcomes):
+                    for (scenario, *_), spec, result in zip(checked, specs, outcomes):
+                        try:
+                            if isinstance(result, Broke):
+                                say(scenario, result.line)
+                                code = max(code, result.exit_code)
+                            else:
+                                _report(scenario, spec, result)
+                        except Exception as e:  # noqa: BLE001 - a goal not reached, an unreadable outcome
+                            if debug:
+                                raise
+                            line, c = line_and_code(e)
+                            say(scenario, line)
+                            code = max(code, c)
+            finally:
+                if starting is not None:
+                    starting.join()
         if code:
             raise typer.Exit(code)

@@ -27,9 +27,9 @@ def register(app: typer.Typer) -> None:
                  list_: bool = flag("--list", "list the families and exit"),
                  debug: bool = flag("--debug", "show tracebacks")) -> None:
         """Write COUNT generated scenarios (the format of docs/scenarios.md, with `family:`) into OUT."""
-        from knoxel.cli import _fail, out as console
+        from knoxel.cli import out as console, reported
 
-        try:
+        with reported(debug):
             from knoxel.evaluation import generate as g
             from knoxel.errors import InputError
 
@@ -54,5 +54,3 @@ def register(app: typer.Typer) -> None:
                 by_family[d["family"]] = by_family.get(d["family"], 0) + 1
             console.print(f"wrote {len(paths)} scenarios to {out}: "
                           + ", ".join(f"{k} {v}" for k, v in by_family.items()), highlight=False, soft_wrap=True)
-        except (Exception,) as e:  # noqa: BLE001 - one line for the user
-            _fail(e, debug)

@@ -18,9 +18,9 @@ def register(app: typer.Typer) -> None:
                no_movies: bool = flag("--no-movies", "leave out the animated GIFs (faster)"),
                debug: bool = flag("--debug", "show tracebacks")) -> None:
         """Write an HTML report of the latest run in DATA, or of its latest sweep with a report per run, and print its path."""
-        from knoxel.cli import _fail
+        from knoxel.cli import reported
 
-        try:
+        with reported(debug):
             from knoxel.errors import InputError
             from knoxel.report import write_report
             from knoxel.store import Store
@@ -34,5 +34,3 @@ def register(app: typer.Typer) -> None:
                 print(write_sweep_report(store, out, movies=not no_movies))
             else:
                 print(write_report(store, out, movies=not no_movies))
-        except (Exception,) as e:  # noqa: BLE001 - one line for the user
-            _fail(e, debug)

@@ -34,15 +34,13 @@ def register(app: typer.Typer) -> None:
     def schema(kind: str = typer.Argument("scenario", help="what to print the JSON Schema of: scenario"),
                keys: bool = flag("--keys", "the key table of docs/scenarios.md instead")) -> None:
         """Print the JSON Schema of a scenario file (generated from the models that validate it)."""
-        from knoxel.cli import _fail
+        from knoxel.cli import reported
         from knoxel.errors import InputError
 
-        try:
+        with reported(False):
             if kind not in KINDS:
                 raise InputError(f"schema {kind}: unknown; one of {', '.join(KINDS)}")
             print(key_table() if keys else schema_text(), end="")
-        except Exception as e:  # noqa: BLE001 - one line for the user
-            _fail(e, False)
 
 
 def key_rows() -> list[tuple[str, str, str]]:

@@ -15,16 +15,9 @@ import typer
 
 from knoxel.cli.commands import flag
 
-from knoxel.errors import KnoxelError
 
 server_app = typer.Typer(add_completion=False, no_args_is_help=True,
                          help="The background Prefect server shared by knoxel commands: status, start, stop.")
-
-
-def _fail(e: BaseException, debug: bool) -> None:
-    import knoxel.cli
-
-    knoxel.cli._fail(e, debug)
 
 
 def _user_url() -> Optional[str]:
@@ -65,10 +58,10 @@ def start(idle: Optional[float] = typer.Option(None, "--idle", help="seconds wit
 
     if _user_url():
         return
-    try:
+    from knoxel.cli import reported
+
+    with reported(debug):
         typer.echo("running: " + _describe(ensure(idle=idle)))
-    except KnoxelError as e:
-        _fail(e, debug)
 
 
 @server_app.command()

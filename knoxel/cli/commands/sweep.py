@@ -46,7 +46,7 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
             sets: Optional[list[str]], min_pass: float = 1.0) -> dict[str, Any]:
     """The sweep flow's parameters, checked (InputError / ScenarioError, exit 2) before anything runs."""
     from knoxel.evaluation import sweep as helpers
-    from knoxel.cli import _overrides
+    from knoxel.cli import parse_overrides
     from knoxel.errors import InputError
 
     from knoxel.flows.sweep import plan_runs
@@ -59,7 +59,7 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
         except ImportError:
             raise InputError("--runner dask needs prefect-dask: pip install prefect-dask") from None
     seed_list = helpers.parse_seeds(seeds)
-    overrides = _overrides(sets)
+    overrides = parse_overrides(sets)
     paths = [str(p.resolve()) for p in expand_scenarios(scenarios)]
     data_dir = str(Path(data).resolve())
     plan_runs(paths, seed_list, data_dir, overrides)
@@ -90,19 +90,19 @@ def sweep_table(df, title: str):
 
 
 def register(app: typer.Typer) -> None:
-    from knoxel.cli import DATA, DEBUG, SET, _fail, err, out
-    from knoxel.errors import InputError, KnoxelError
+    from knoxel.cli import DATA, DEBUG, SET, err, out, reported
+    from knoxel.errors import InputError
 
     @app.command()
     def sweep(scenarios: list[Path] = typer.Argument(..., help="scenario files, or folders of them (their *.yaml)"), seeds: str = SEEDS,
               data: Path = DATA, runner: str = RUNNER, address: Optional[str] = ADDRESS,
               min_pass: float = MIN_PASS, set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
         """Run each SCENARIO for each seed (DATA/<scenario>/seed-<n>), judge each run, print the pass rates."""
-        try:
+        with reported(debug):
             params = _inputs(scenarios, seeds, data, runner, address, set_, min_pass)
-            from knoxel.cli import _connect
+            from knoxel.cli import connect
 
-            _connect()
+            connect()
             from knoxel.flows.sweep import sweep as sweep_flow
             from knoxel.evaluation.sweep import BelowMinPass
 
@@ -113,8 +113,6 @@ def register(app: typer.Typer) -> None:
                 _print_sweep(data, runner, address, version=below.version)
                 raise
             _print_sweep(data, runner, address, version=df.attrs.get("version"), seconds=df.attrs.get("seconds"))
-        except (KnoxelError, Exception) as e:  # noqa: BLE001 - one line for the user
-            _fail(e, debug)
 
     def _print_sweep(data: Path, runner: str, address: Optional[str], version: Optional[str],
                      seconds: Optional[float] = None) -> None:
@@ -145,29 +143,28 @@ def register(app: typer.Typer) -> None:
               runner: str = RUNNER, address: Optional[str] = ADDRESS, min_pass: float = MIN_PASS,
               set_: Optional[list[str]] = SET, debug: bool = DEBUG) -> None:
         """Serve the sweep as a scheduled deployment on the Prefect server at PREFECT_API_URL (until Ctrl-C)."""
-        try:
-            from prefect.settings import PREFECT_API_URL
+        with reported(debug):
+            try:
+                from prefect.settings import PREFECT_API_URL
 
-            if not (os.environ.get("PREFECT_API_URL") or PREFECT_API_URL.value()):
-                raise InputError("serve needs a real Prefect server: set PREFECT_API_URL "
-                                 "(e.g. http://127.0.0.1:4200/api after `prefect server start`)")
-            if not name.strip():
-                raise InputError("--name: empty")
-            _check_cron(cron)
-            params = _inputs(scenarios, seeds, data, runner, address, set_, min_pass)
-            from prefect.types.entrypoint import EntrypointType
+                if not (os.environ.get("PREFECT_API_URL") or PREFECT_API_URL.value()):
+                    raise InputError("serve needs a real Prefect server: set PREFECT_API_URL "
+                                     "(e.g. http://127.0.0.1:4200/api after `prefect server start`)")
+                if not name.strip():
+                    raise InputError("--name: empty")
+                _check_cron(cron)
+                params = _inputs(scenarios, seeds, data, runner, address, set_, min_pass)
+                from prefect.types.entrypoint import EntrypointType
 
-            from knoxel.flows.sweep import sweep as sweep_flow
+                from knoxel.flows.sweep import sweep as sweep_flow
 
-            # The module path (flows.sweep.sweep) imports from anywhere: the project is installed.
-            sweep_flow.serve(name=name, cron=cron, parameters=params, entrypoint_type=EntrypointType.MODULE_PATH,
-                             description=f"knoxel regression sweep: {len(params['scenarios'])} scenario(s) x "
-                                         f"seeds {seeds} into {params['data_dir']}",
-                             tags=["knoxel", "sweep"])
-        except KeyboardInterrupt:  # pragma: no cover - Ctrl-C ends serving
-            err.print("knoxel: stopped serving", highlight=False)
-        except (KnoxelError, Exception) as e:  # noqa: BLE001
-            _fail(e, debug)
+                # The module path (flows.sweep.sweep) imports from anywhere: the project is installed.
+                sweep_flow.serve(name=name, cron=cron, parameters=params, entrypoint_type=EntrypointType.MODULE_PATH,
+                                 description=f"knoxel regression sweep: {len(params['scenarios'])} scenario(s) x "
+                                             f"seeds {seeds} into {params['data_dir']}",
+                                 tags=["knoxel", "sweep"])
+            except KeyboardInterrupt:  # pragma: no cover - Ctrl-C ends serving
+                err.print("knoxel: stopped serving", highlight=False)
 
 
 def _check_cron(cron: str) -> None:

@@ -22,9 +22,9 @@ def register(app: typer.Typer) -> None:
              port: int = typer.Option(9090, "--port", help="the web viewer's port, with --serve"),
              debug: bool = flag("--debug", help="show tracebacks")) -> None:
         """Write a Rerun recording (.rrd) of each demonstration and of the reproduction, and print their paths."""
-        from knoxel.cli import _fail
+        from knoxel.cli import reported
 
-        try:
+        with reported(debug):
             from knoxel.errors import InputError
             from knoxel.report.viewer import write_recordings
 
@@ -35,8 +35,6 @@ def register(app: typer.Typer) -> None:
                 raise InputError(f"--data {data}: no recorded body states (run the simulate stage first)")
             for path in paths:
                 print(path)
-        except Exception as e:  # noqa: BLE001 - one line for the user
-            _fail(e, debug)
         if serve:
             rerun = Path(sys.executable).parent / "rerun"
             print(f"Rerun's web viewer: http://127.0.0.1:{port}  (Ctrl-C stops it)", flush=True)
