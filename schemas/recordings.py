@@ -1,7 +1,7 @@
 """A tracker's frames file as delivered to ``knoxel import``: what each column and row must hold.
 
 ``RecordedFrames`` checks the raw table (as read from CSV or Parquet, nothing coerced), ``Tracks``
-the typed table before it is sorted; ``knoxel.recordings`` turns a failure into the file's row
+the typed table before it is sorted; ``knoxel.store.recordings`` turns a failure into the file's row
 (CSV line) and column. A column's meaning and unit are ``Frames``'s.
 """
 

@@ -22,7 +22,7 @@ from knoxel.planning.actions import BY_NAME
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.problem import place_constant
 from knoxel.progress import progress
-from knoxel.relations import AT_CONTEXT, classify, relation_features
+from knoxel.space.relations import AT_CONTEXT, classify, relation_features
 from knoxel.execution import targets
 from knoxel.scenario import Desk
 from knoxel.sim import Body, derive_seed

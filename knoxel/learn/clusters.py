@@ -11,7 +11,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from knoxel.relations import PROTOTYPES
+from knoxel.space.relations import PROTOTYPES
 from knoxel.schemas.knoxels import PROPERTIES, RELATION_DIMENSIONS
 from knoxel.schemas.learning import Clusters, Memberships, Projections
 

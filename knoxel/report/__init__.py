@@ -9,7 +9,7 @@ Images are embedded as base64 data URIs and the CSS is inline: the page loads no
 markup is Jinja2 templates (``knoxel/report/templates/``, ``knoxel.report.templates``).
 Whatever the run did not make is shown as missing, with the reason.
 
-``knoxel report --data DIR [--out FILE]`` writes it (``knoxel/commands/report.py``).
+``knoxel report --data DIR [--out FILE]`` writes it (``knoxel/cli/commands/report.py``).
 """
 
 from __future__ import annotations

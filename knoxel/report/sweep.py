@@ -4,7 +4,7 @@ Pass rate per scenario, per family (when the scenarios carry one) and per seed; 
 verdict, and for each failed run the stage and reason it failed; time per stage; the
 pass-rate trend across every sweep kept in the data dir and what changed between the last
 two; and a link to each run's own report (``<run dir>/report.html``, written alongside by
-``write_sweep_report``). The numbers are ``knoxel.sweep_history.numbers``, the same that
+``write_sweep_report``). The numbers are ``knoxel.evaluation.sweep_history.numbers``, the same that
 ``knoxel show sweep --json`` prints.
 """
 
@@ -24,7 +24,7 @@ def render(data: Mapping[str, Any], data_dir: str, links: Mapping[tuple[str, int
            trends: Mapping[str, bytes]) -> str:
     """The page (template ``templates/sweep.html``); ``links``: (scenario, seed) -> (relative href of
     the run's report, or None and why)."""
-    from knoxel.sweep_history import change_lines, rate_text
+    from knoxel.evaluation.sweep_history import change_lines, rate_text
 
     ok, min_pass = data["passed"] == data["runs"], ""
     if "min_pass" in data:
@@ -41,7 +41,7 @@ def render(data: Mapping[str, Any], data_dir: str, links: Mapping[tuple[str, int
 
 
 def _run_row(r: Mapping[str, Any], links, stages: list[str]) -> dict[str, Any]:
-    from knoxel.sweep_history import failure
+    from knoxel.evaluation.sweep_history import failure
 
     why = failure(r)
     secs = json.loads(r["stage_seconds"] or "{}")
@@ -66,10 +66,10 @@ def write_sweep_report(store: Store, out: str | Path | None = None, movies: bool
     A run whose report cannot be written (it recorded no run, say) is linked as missing with
     the reason; the sweep page is written all the same.
     """
-    from knoxel import views
+    from knoxel.report import views
     from knoxel.report import write_report
     from knoxel.report.trend import trend_figure
-    from knoxel.sweep import one_line
+    from knoxel.evaluation.sweep import one_line
 
     ref = store.resolve("sweep")
     data = views.sweep(store, ref).json

@@ -22,17 +22,11 @@ import pytest
 from knoxel.tasks import ORDER, STAGES
 from knoxel.store import ArtifactRef
 from tests.support import ROOT
-from tests.guarantees.copies import PACKAGES, copy_project, knoxel_in
+from tests.guarantees.copies import PACKAGES, copy_project, knoxel_in, source_file
 
 # ------------------------------------------------------------------ the test's own import graph
 def _file_of(name: str, root: Path) -> Path | None:
-    if name.split(".")[0] not in PACKAGES:
-        return None
-    base = root.joinpath(*name.split("."))
-    for f in (Path(f"{base}.py"), base / "__init__.py"):
-        if f.is_file():
-            return f
-    return None
+    return source_file(name, root)
 
 
 def _bytecode_imports(path: Path, package: str) -> set[str]:
@@ -111,7 +105,7 @@ def _runs(module: str, root: Path) -> set[Path]:
             todo += [(n, True) for n in _bytecode_imports(f, pkg)]
         else:  # a package passed through: what its own top-level code uses
             todo += [(n, True) for n in _bytecode_run_at_import(f, pkg)]
-    return {f.resolve() for f in files.values()}  # tasks/ is also reached as knoxel/tasks/ (a link)
+    return {f.resolve() for f in files.values()}
 
 
 def _downstream(direct: set[str]) -> set[str]:
@@ -173,24 +167,24 @@ TABLE = {
     "knoxel/planning/problem.py": {"domain", "problem", "plan", "execute", "outcome"},
     # the measured camera's module set: the simulator records body states for it, the camera stage renders
     "knoxel/sim/camera.py": {"simulate", "camera", "scene", "execute"},
-    "knoxel/relations.py": {"knoxels", "projections", "clusters", "concepts", "domain", "problem", "plan", "execute",
+    "knoxel/space/relations.py": {"knoxels", "projections", "clusters", "concepts", "domain", "problem", "plan", "execute",
                             "outcome"},
     # the camera stage rebuilds the demonstration's robot to render it
     "knoxel/sim/robot.py": {"simulate", "camera", "scene", "execute"},
-    "knoxel/outcome.py": {"outcome"},
+    "knoxel/evaluation/outcome.py": {"outcome"},
     # the simulator's modules take pybullet from it; knoxel/sim/__init__.py no longer calls it (lazy package)
     "knoxel/sim/_quiet.py": {"simulate", "camera", "scene", "execute"},
     # every stage loads the config, whose parameter modules sit in lazy packages: their __init__ runs it
     "knoxel/_lazy.py": set(ORDER),
-    "knoxel/keyframe_params.py": set(ORDER),  # the config's keyframes section
+    "knoxel/perception/keyframe_params.py": set(ORDER),  # the config's keyframes section
     # imported only inside a function (the stage's run, not at the top of any module): still counts
-    "knoxel/keyframes.py": {"keyframes"},
+    "knoxel/perception/keyframes.py": {"keyframes"},
     "knoxel/planning/planners.py": {"plan", "execute"},
     # re-exported by a lazy package (PEP 562) and imported from it inside the stages' run functions
     "knoxel/sim/reproduction.py": {"simulate", "camera", "scene", "execute"},
     "knoxel/execution/executor.py": {"execute"},
     "knoxel/learn/words.py": {"concepts"},
-    "knoxel/cli.py": set(),
+    "knoxel/cli/__init__.py": set(),
     "knoxel/report/html.py": set(),
     "flows/run.py": set(),
 }
@@ -246,7 +240,7 @@ def test_a_remembered_code_version_follows_every_edit(project_copy):
     key = f"{project_copy.resolve()}|{stage.run.__module__}"
     assert _code._read_cache()[key]["version"] == before  # remembered for the next command
     assert stage.code_version(project_copy) == before
-    path = project_copy / "knoxel" / "outcome.py"
+    path = project_copy / "knoxel" / "evaluation" / "outcome.py"
     old = path.read_bytes()
     i = old.index(b'"""') + 3  # the first character of the module's docstring
     path.write_bytes(old[:i] + (b"x" if old[i:i + 1] != b"x" else b"y") + old[i + 1:])

@@ -91,8 +91,8 @@ def test_the_learning_code_imports_nothing_of_the_truth_statically():
         reached = _closure(module, *child_side)
         assert not {m for m in reached if _forbidden(m)}, (name, sorted(reached))
     # the walk follows imports inside functions, where the stages import their core
-    assert {"knoxel.keyframes", "knoxel.figures.speeds", "knoxel.keyframe_params"} <= _closure(_code_modules()["keyframes"])
-    assert {"knoxel.knoxels", "knoxel.colour", "knoxel.relations", "knoxel.space"} <= _closure(_code_modules()["knoxels"])
+    assert {"knoxel.perception.keyframes", "knoxel.figures.speeds", "knoxel.perception.keyframe_params"} <= _closure(_code_modules()["keyframes"])
+    assert {"knoxel.perception.knoxels", "knoxel.perception.colour", "knoxel.space.relations", "knoxel.space"} <= _closure(_code_modules()["knoxels"])
     assert {"knoxel.learn.grounding", "knoxel.learn.words"} <= _closure(_code_modules()["concepts"])
     # and it sees a forbidden import where there is one: the report's animation replays the simulator
     assert {"knoxel.sim", "knoxel.scenario"} <= _closure("knoxel.figures.animation")
@@ -150,7 +150,7 @@ def test_the_real_learning_stages_run_in_one_sealed_child(run_spec):
             refs.update(outputs)
         after = child.run("tests.guarantees.sealed_probes:report", "report", {}, {}, {}, hide)
     assert before["pid"] == after["pid"] != os.getpid()  # one child for the five stages, not this process
-    assert {"knoxel.keyframes", "knoxel.knoxels", "knoxel.learn.stages", "knoxel.learn.grounding"} <= set(after["modules"])
+    assert {"knoxel.perception.keyframes", "knoxel.perception.knoxels", "knoxel.learn.stages", "knoxel.learn.grounding"} <= set(after["modules"])
     assert not [m for m in after["modules"] if _forbidden(m) or m.split(".")[0] == "prefect"]
     assert after["argv"] == after["orig_argv"] == ["knoxel-learner"]
     assert Path(after["cwd"]).name.startswith("knoxel-learner-") and after["cwd_files"] == []
@@ -166,8 +166,8 @@ def test_the_real_learning_stages_run_in_one_sealed_child(run_spec):
 def _learns_what_the_learning_code_learns_in_process(run_spec: RunSpec, refs: dict) -> None:
     """The sealed stages' outputs against the same library calls made in this process."""
     from knoxel.config import load_config
-    from knoxel.keyframes import extract_keyframes
-    from knoxel.knoxels import build_knoxels
+    from knoxel.perception.keyframes import extract_keyframes
+    from knoxel.perception.knoxels import build_knoxels
     from knoxel.learn.grounding import ground_concepts
     from knoxel.learn.stages import clusters_table, search_tables
 

@@ -15,9 +15,9 @@ ARGV = ["knoxel-learner"]
 # and its loader), the store and what writes to it, the stages after learning, and whatever knows
 # the run (the stage declarations and flows hold the RunSpec, Prefect the flow run's parameters).
 BLOCKED = ("knoxel.sim", "knoxel.scenario", "knoxel.scenarios", "knoxel.store", "knoxel.planning",
-           "knoxel.execution", "knoxel.tasks", "knoxel.flows", "knoxel.api", "knoxel.cli", "knoxel.commands",
-           "knoxel.recordings", "knoxel.retention", "knoxel.orchestrator", "knoxel.service", "knoxel.prefect_env",
-           "knoxel.prefect_server", "knoxel.prefect_supervisor", "knoxel.evaluation", "knoxel.report", "prefect")
+           "knoxel.execution", "knoxel.tasks", "knoxel.flows", "knoxel.api", "knoxel.cli", "knoxel.cli.commands",
+           "knoxel.store.recordings", "knoxel.store.retention", "knoxel.service.orchestrator", "knoxel.service", "knoxel.service.prefect_env",
+           "knoxel.service.prefect_server", "knoxel.service.prefect_supervisor", "knoxel.evaluation", "knoxel.report", "prefect")
 
 # Environment variables that name a run's places (Prefect's home and API, knoxel's own settings).
 ENV_PREFIXES = ("KNOXEL", "PREFECT")

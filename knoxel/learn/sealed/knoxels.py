@@ -6,7 +6,7 @@ from knoxel.blindfold import BlindContext
 
 
 def run(ctx: BlindContext) -> dict:
-    from knoxel.knoxels import build_knoxels
+    from knoxel.perception.knoxels import build_knoxels
 
     origins = {k: tuple(v) for k, v in ctx.params["desk_origins"].items()}
     return {"knoxels": build_knoxels(ctx.load("keyframes"), ctx.load("objects"), origins)}
