@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from knoxel.errors import KnoxelError, StageError
+from knoxel.progress import status
 from knoxel.store import ArtifactRef
 from knoxel.tasks import STAGES, TASKS, RunSpec, StageResult
 
@@ -39,7 +40,8 @@ class Trace:
             return None
         inputs = {i: self.refs[i] for i in stage.inputs}
         started = time.time()
-        state = TASKS[name](self.spec, inputs, return_state=True)
+        with status(name):  # on a terminal, a live line while it runs (the long ones add their bars)
+            state = TASKS[name](self.spec, inputs, return_state=True)
         seconds = time.time() - started
         if state.is_failed() or state.is_crashed():
             exc = state.result(raise_on_failure=False)

@@ -435,12 +435,13 @@ def dump(doc: dict) -> str:
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=140)
 
 
-def write_suite(docs: list[dict], out: Path) -> list[Path]:
+def write_suite(docs: list[dict], out: Path, header: str = "") -> list[Path]:
+    """Each scenario as ``out/<name>.yaml``, ``header`` (comment lines) on top."""
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for doc in docs:
         p = out / f"{doc['name']}.yaml"
-        p.write_text(dump(doc), encoding="utf-8")
+        p.write_text(header + dump(doc), encoding="utf-8")
         paths.append(p)
     return paths
 

@@ -1,13 +1,16 @@
-"""A tiny progress hook for long stages (simulation, execution).
+"""Progress on a terminal: a live "running <stage>" line for every stage, bars for long loops.
 
-    with progress(total, "simulating demonstrations") as advance:
-        for step in steps:
-            ...
-            advance()            # one unit done; advance(0, total=n) changes the total
+    with status("simulate"):                 # the flow, around each stage
+        with progress(total, "simulating demonstrations") as advance:   # inside a long stage
+            for step in steps:
+                ...
+                advance()            # one unit done; advance(0, total=n) changes the total
 
-On a terminal this shows a rich progress bar that disappears when the block ends. It does
-nothing at all (rich is not even imported) unless stdout is a TTY and the environment
-variable ``KNOXEL_PROGRESS`` is not ``0``: tests, CI, pipes and ``--json`` output stay clean.
+On a terminal ``status`` shows a spinner, "running <stage>" and the time it has taken, and a
+``progress`` bar inside it joins the same display (one live display: rich allows no second);
+everything disappears when the block ends. Nothing at all is shown (rich is not even imported)
+unless stdout is a TTY and the environment variable ``KNOXEL_PROGRESS`` is not ``0``: tests,
+CI, pipes, ``--json`` output and the Python API stay clean.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from __future__ import annotations
 import os
 import sys
 from contextlib import contextmanager
-from typing import Callable, Iterator, Protocol
+from typing import Any, Callable, Iterator, Protocol
 
 
 class Advance(Protocol):
@@ -26,8 +29,13 @@ def _noop(steps: float = 1, *, total: float | None = None) -> None:
     return None
 
 
+# The live display of the block running now (``status``'s, or a lone ``progress``'s); the bars of
+# nested blocks are tasks of it.
+_live: Any = None
+
+
 def enabled() -> bool:
-    """Whether bars are shown: stdout is a terminal and KNOXEL_PROGRESS is not 0."""
+    """Whether anything is shown: stdout is a terminal and KNOXEL_PROGRESS is not 0."""
     if os.environ.get("KNOXEL_PROGRESS", "").strip() == "0":
         return False
     try:
@@ -36,23 +44,64 @@ def enabled() -> bool:
         return False
 
 
+def _display():
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, ProgressColumn, SpinnerColumn, TextColumn, TimeElapsedColumn
+    from rich.text import Text
+
+    class Count(ProgressColumn):
+        """``3/7`` for a bar, nothing for a status line (no total)."""
+
+        def render(self, task) -> Text:
+            return Text("" if task.total is None else f"{task.completed:g}/{task.total:g}", style="progress.download")
+
+    return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), Count(), TimeElapsedColumn(),
+                    console=Console(file=sys.stdout), transient=True, redirect_stdout=False, redirect_stderr=False)
+
+
+@contextmanager
+def _shown(description: str, total: float | None) -> Iterator[tuple[Any, Any]]:
+    """(display, task) of a new line: in the live display if there is one, else in a display of its own."""
+    global _live
+    if _live is not None:
+        task = _live.add_task(description, total=total)
+        try:
+            yield _live, task
+        finally:
+            _live.remove_task(task)
+        return
+    display = _display()
+    with display:
+        task = display.add_task(description, total=total)
+        display.refresh()  # shown at once, even for a block that ends before rich's first refresh
+        _live = display
+        try:
+            yield display, task
+        finally:
+            _live = None
+
+
+@contextmanager
+def status(stage: str) -> Iterator[None]:
+    """A live "running <stage>" line while the block runs (see the module docstring)."""
+    if not enabled():
+        yield
+        return
+    with _shown(f"running {stage}", None):
+        yield
+
+
 @contextmanager
 def progress(total: float | None, description: str) -> Iterator[Callable[..., None]]:
     """A context manager yielding ``advance(steps=1, *, total=None)``; see the module docstring."""
     if not enabled():
         yield _noop
         return
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                   console=Console(file=sys.stdout), transient=True, redirect_stdout=False, redirect_stderr=False)
-    with bar:
-        task = bar.add_task(description, total=total)
+    with _shown(description, total) as (display, task):
 
         def advance(steps: float = 1, *, total: float | None = None) -> None:
             if total is not None:
-                bar.update(task, total=total)
-            bar.advance(task, steps)
+                display.update(task, total=total)
+            display.advance(task, steps)
 
         yield advance

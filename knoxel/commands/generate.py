@@ -2,8 +2,9 @@
 
     knoxel generate --out scenarios/generated --count 24 --seed 1 [--families tower,sort_colour]
 
-Deterministic: the same options write the same files. Every file's ``expect`` is checked
-before it is written; ``knoxel sweep DIR --seeds 1`` runs the folder as a suite.
+Deterministic: the same options write the same files, and ``scenario.schema.json`` beside them
+(what `knoxel schema scenario` prints), which their first line names for editors. Every file's
+``expect`` is checked before it is written; ``knoxel sweep DIR --seeds 1`` runs the folder as a suite.
 """
 
 from __future__ import annotations
@@ -14,6 +15,11 @@ from typing import Optional
 import typer
 
 from knoxel.commands import flag
+
+# Beside the files, named on their first line for the YAML language server: a path relative to
+# the file works in any editor wherever the folder is (moved, copied, outside any checkout, from an
+# installed knoxel that ships no docs/), and it is the schema of the knoxel that checked the files.
+SCHEMA_FILE = "scenario.schema.json"
 
 
 def register(app: typer.Typer) -> None:
@@ -48,7 +54,10 @@ def register(app: typer.Typer) -> None:
             if out.exists() and not out.is_dir():
                 raise InputError(f"--out {out}: exists and is not a folder")
             docs = g.generate_suite(names, count, seed)
-            paths = g.write_suite(docs, out)
+            paths = g.write_suite(docs, out, header=f"# yaml-language-server: $schema={SCHEMA_FILE}\n")
+            from knoxel.commands.schema import schema_text
+
+            (out / SCHEMA_FILE).write_text(schema_text(), encoding="utf-8")
             by_family: dict[str, int] = {}
             for d in docs:
                 by_family[d["family"]] = by_family.get(d["family"], 0) + 1

@@ -197,6 +197,34 @@ def test_cli_writes_a_suite_that_loads_and_sweep_takes_the_folder(tmp_path):
     assert bad.returncode == 2 and "pyramid" in bad.stderr and not (tmp_path / "t").exists()
 
 
+def test_generated_files_name_a_schema_editors_can_open_and_that_validates_them(tmp_path):
+    """Like the shipped scenarios, a generated file's first line is the YAML language server's
+    schema comment; its path, taken relative to the file as the language server does, is a file,
+    it is the schema the models give now, and every generated file validates against it."""
+    import re
+
+    import jsonschema
+
+    from knoxel.scenario import Scenario
+
+    knoxel = [str(Path(sys.executable).parent / "knoxel")]
+    out = tmp_path / "deep" / "s"
+    r = subprocess.run([*knoxel, "generate", "--out", str(out), "--count", "3", "--seed", "2"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    files = sorted(out.glob("*.yaml"))
+    assert len(files) == 3
+    for f in files:
+        first = f.read_text().splitlines()[0]
+        m = re.fullmatch(r"# yaml-language-server: \$schema=(\S+)", first)
+        assert m, first
+        schema_path = (f.parent / m.group(1)).resolve()
+        assert schema_path.is_file(), schema_path
+        schema = json.loads(schema_path.read_text())
+        assert schema["$defs"] == Scenario.model_json_schema(by_alias=True)["$defs"]
+        jsonschema.Draft202012Validator(schema).validate(yaml.safe_load(f.read_text()))
+
+
 def test_sweep_refuses_a_folder_without_scenarios(tmp_path):
     from knoxel.commands.sweep import expand_scenarios
     from knoxel.errors import InputError
