@@ -8,7 +8,9 @@ Evaluation side: built from the simulator's recorded body states (``body_states`
 - ``world/objects/<id>``: each object as a box of its extent and declared colour, posed over time;
 - ``world/robot/base`` and ``world/robot/<link>``: the mobile base and the Panda's links (its
   own visual meshes), posed by forward kinematics of the recorded joint positions;
-- ``cameras/<desk>``: the desk camera's rendered image at ``image_fps``;
+- ``cameras/<desk>/rgb`` and ``cameras/<desk>/depth``: the desk camera's rendered RGB image and
+  its depth (m) at ``image_fps``, rendered as the camera stage renders them
+  (``knoxel.sim.desk_cameras``, at the run's ``vision.width`` x ``vision.height``);
 - ``events``: OMUs and key frames (the key-frame stage's) as text events;
 - ``speed/<id>``: each object's speed measured from the camera frames, as a time series;
 - ``learned/concepts`` and ``learned/plan``: what was learned and planned, as text.
@@ -61,10 +63,14 @@ def _log_object_shapes(rr, world) -> None:
 
 
 def _rebuild(scenario: Scenario, part: Part, sim):
-    """The part's world built as it was recorded (objects, then the robot), not settled: the states come from the record."""
+    """The part's world built as it was recorded (objects, then the robot), not settled: the states
+    come from the record. A demonstration's is the camera stage's (``recorded_camera.rebuild``)."""
+    from knoxel.sim.recorded_camera import rebuild
     from knoxel.sim.robot import Robot
     from knoxel.sim.world import World
 
+    if part.demo is not None:
+        return rebuild(scenario, part.demo, sim)
     world = World(scenario.desks, sim, seed=0)
     try:
         for o in part.objects:
@@ -114,15 +120,17 @@ def _log_robot_pose(rr, world, links, base_size: float, mount: float) -> None:
                                           quaternions=[orn], colors=[[64, 64, 77]], fill_mode="solid"))
 
 
-def _log_images(rr, world, width: int, height: int) -> None:
-    from knoxel.sim._quiet import pybullet as p
+def _metres(depth: np.ndarray, proj: np.ndarray) -> np.ndarray:
+    """A depth buffer in [0, 1] as distance along the camera axis (m): the inverse of the
+    projection, as ``knoxel.sim.vision.world_points`` reads it."""
+    return (proj[2, 3] / ((2.0 * depth - 1.0) + proj[2, 2])).astype(np.float32)
 
-    for did in world.desks:
-        v = world.desk_view(did, width, height)
-        _, _, rgb, _, _ = p.getCameraImage(width, height, v.view.T.ravel().tolist(), v.proj.T.ravel().tolist(),
-                                           renderer=p.ER_TINY_RENDERER, lightDirection=[0.4, -0.6, 1.0],
-                                           physicsClientId=world.client)
-        rr.log(f"cameras/{did}", rr.Image(np.asarray(rgb, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]))
+
+def _log_images(rr, cameras) -> None:
+    """Each desk camera's RGB and depth images now, as the camera stage renders them (``DeskCameras``)."""
+    for view, images in cameras.shots():
+        rr.log(f"cameras/{view.desk}/rgb", rr.Image(images.rgb))
+        rr.log(f"cameras/{view.desk}/depth", rr.DepthImage(_metres(images.depth, view.proj), meter=1.0))
 
 
 SPEED_STEP = 0.2  # s: speeds from positions this far apart (the key-frame stage's 5 fps), not the camera's noise
@@ -156,12 +164,44 @@ def _log_events(rr, omus: pd.DataFrame | None, keyframes: pd.DataFrame | None) -
             rr.log("events", rr.TextLog(f"key frame {k}: {', '.join(src) or '-'} put down", level="INFO"))
 
 
+def _log_motion(rr, part: Part, world, sim, vision, fps: float, image_fps: float) -> None:
+    """The objects' and the robot's poses at ``fps``, the desk cameras' images at ``image_fps``."""
+    from knoxel.progress import progress
+    from knoxel.sim.desk_cameras import DeskCameras
+
+    links = _robot_links(world)
+    _log_robot_meshes(rr, links)
+    # the robot's own pixels must be fresh in every image, which the render cache does not promise
+    cameras = DeskCameras(world, vision.model_copy(update={"cache": False}))
+    times = part.states.drop_duplicates("frame").sort_values("frame")[["frame", "time"]]
+    step = max(1, int(round(len(times) / max(1.0, (times["time"].max() - times["time"].min()) * fps))))
+    next_image = -np.inf
+    shown = times.iloc[::step]
+    with progress(len(shown), f"recording {part.name}") as advance:
+        for frame, t in shown.itertuples(index=False):
+            rows = part.states[part.states["frame"] == frame]
+            world.set_body_states(rows)
+            rr.set_time(TIMELINE, duration=float(t))
+            for r in rows.itertuples(index=False):
+                if r.body in world.objects:
+                    rr.log(f"world/objects/{r.body}", rr.Transform3D(translation=[r.x, r.y, r.z],
+                                                                      quaternion=[r.qx, r.qy, r.qz, r.qw]))
+            _log_robot_pose(rr, world, links, sim.base_size, sim.arm_mount_height)
+            if image_fps > 0 and t >= next_image:
+                _log_images(rr, cameras)
+                next_image = t + 1.0 / image_fps
+            advance()
+
+
 def record_part(part: Part, scenario: Scenario, sim, out: Path, texts: dict[str, str],
                 frames: pd.DataFrame | None = None, omus: pd.DataFrame | None = None,
                 keyframes: pd.DataFrame | None = None, fps: float = 10.0, image_fps: float = 2.0,
-                image_size: tuple[int, int] = (320, 240)) -> Path:
-    """Write one part's recording to ``out`` (an ``.rrd`` file)."""
+                vision=None) -> Path:
+    """Write one part's recording to ``out`` (an ``.rrd`` file); ``vision``: the desk cameras'
+    ``VisionParams`` (default: the defaults)."""
     import rerun as rr
+
+    from knoxel.sim.vision_params import VisionParams
 
     rec = rr.RecordingStream("knoxel", recording_id=f"{scenario.name}-{part.name}")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -172,23 +212,7 @@ def record_part(part: Part, scenario: Scenario, sim, out: Path, texts: dict[str,
             rr.log(f"learned/{name}", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
         with _rebuild(scenario, part, sim) as world:
             _log_object_shapes(rr, world)
-            links = _robot_links(world)
-            _log_robot_meshes(rr, links)
-            times = part.states.drop_duplicates("frame").sort_values("frame")[["frame", "time"]]
-            step = max(1, int(round(len(times) / max(1.0, (times["time"].max() - times["time"].min()) * fps))))
-            next_image = -np.inf
-            for frame, t in times.iloc[::step].itertuples(index=False):
-                rows = part.states[part.states["frame"] == frame]
-                world.set_body_states(rows)
-                rr.set_time(TIMELINE, duration=float(t))
-                for r in rows.itertuples(index=False):
-                    if r.body in world.objects:
-                        rr.log(f"world/objects/{r.body}", rr.Transform3D(translation=[r.x, r.y, r.z],
-                                                                          quaternion=[r.qx, r.qy, r.qz, r.qw]))
-                _log_robot_pose(rr, world, links, sim.base_size, sim.arm_mount_height)
-                if image_fps > 0 and t >= next_image:
-                    _log_images(rr, world, *image_size)
-                    next_image = t + 1.0 / image_fps
+            _log_motion(rr, part, world, sim, vision or VisionParams(), fps, image_fps)
         if frames is not None and len(frames):
             _log_speeds(rr, frames)
         _log_events(rr, omus, keyframes)
@@ -242,7 +266,8 @@ def write_recordings(data: str | Path, out: str | Path | None = None, fps: float
 
     store = Store(data)
     scenario = scenario_of(store)
-    sim = load_config(store.runs()[-1].get("overrides") or {}).sim
+    config = load_config(store.runs()[-1].get("overrides") or {})
+    sim, vision = config.sim, config.vision
     out = Path(out) if out is not None else Path(data) / "view"
     texts = _texts(store)
     states = _optional(store, "body_states")
@@ -254,10 +279,11 @@ def write_recordings(data: str | Path, out: str | Path | None = None, fps: float
             part = Part(f"demo{int(d)}", tuple(demo.objects), demo.desk, demo.desk, g, int(d))
             pick = (lambda t: None if t is None else t[t["demo"] == int(d)])
             written.append(record_part(part, scenario, sim, out / f"{part.name}.rrd", texts, pick(frames), pick(omus),
-                                       pick(keyframes), fps=fps, image_fps=image_fps))
+                                       pick(keyframes), fps=fps, image_fps=image_fps, vision=vision))
     rep_states = _optional(store, "reproduction_states")
     if rep_states is not None:
         rep = scenario.reproduction
         part = Part("reproduction", tuple(rep.objects), None, rep.robot.desk, rep_states, None)
-        written.append(record_part(part, scenario, sim, out / "reproduction.rrd", texts, fps=fps, image_fps=image_fps))
+        written.append(record_part(part, scenario, sim, out / "reproduction.rrd", texts, fps=fps, image_fps=image_fps,
+                                   vision=vision))
     return written
