@@ -260,7 +260,7 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
 @app.command()
 def versions(artifact: str = typer.Argument(..., help="artifact name (see `knoxel artifacts`)"),
              data: Path = DATA, debug: bool = DEBUG) -> None:
-    """One line per version of ARTIFACT, oldest first: version, stage, rows, parameters; `[current]` marks one.
+    """One line per version of ARTIFACT, oldest first: version, stage, rows, parameters; `\\[current]` marks one.
 
     The current version is the one the most recent run or single stage used or made (what
     `show`, `stage` and the Python API read by default), which after a rerun that found an
@@ -342,9 +342,10 @@ def params() -> None:
     out.print(t)
 
 
-from knoxel.commands import register_all  # noqa: E402
+from knoxel.commands import help_without_a_value, register_all  # noqa: E402
 
 register_all(app)
+help_without_a_value()
 
 
 def main() -> None:  # pragma: no cover - console entry

@@ -33,6 +33,16 @@ def _noop(steps: float = 1, *, total: float | None = None) -> None:
 # nested blocks are tasks of it.
 _live: Any = None
 
+# Told the name of each stage as it starts, terminal or not: a `knoxel demo` worker process,
+# whose own terminal output would overwrite its siblings', tells its parent (``board``).
+_listener: Callable[[str], None] | None = None
+
+
+def tell(listener: Callable[[str], None] | None) -> None:
+    """From now on, call ``listener(stage)`` as each stage starts (None: stop)."""
+    global _listener
+    _listener = listener
+
 
 def enabled() -> bool:
     """Whether anything is shown: stdout is a terminal and KNOXEL_PROGRESS is not 0."""
@@ -44,7 +54,7 @@ def enabled() -> bool:
         return False
 
 
-def _display():
+def _display(redirect: bool = False):
     from rich.console import Console
     from rich.progress import BarColumn, Progress, ProgressColumn, SpinnerColumn, TextColumn, TimeElapsedColumn
     from rich.text import Text
@@ -56,7 +66,7 @@ def _display():
             return Text("" if task.total is None else f"{task.completed:g}/{task.total:g}", style="progress.download")
 
     return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), Count(), TimeElapsedColumn(),
-                    console=Console(file=sys.stdout), transient=True, redirect_stdout=False, redirect_stderr=False)
+                    console=Console(file=sys.stdout), transient=True, redirect_stdout=redirect, redirect_stderr=redirect)
 
 
 @contextmanager
@@ -84,6 +94,8 @@ def _shown(description: str, total: float | None) -> Iterator[tuple[Any, Any]]:
 @contextmanager
 def status(stage: str) -> Iterator[None]:
     """A live "running <stage>" line while the block runs (see the module docstring)."""
+    if _listener is not None:
+        _listener(stage)
     if not enabled():
         yield
         return
@@ -105,3 +117,27 @@ def progress(total: float | None, description: str) -> Iterator[Callable[..., No
             display.advance(task, steps)
 
         yield advance
+
+
+@contextmanager
+def board() -> Iterator[Callable[[str, str | None], None]]:
+    """Live lines by key, for work that runs elsewhere (``knoxel demo``'s worker processes):
+    ``show(key, text)`` sets a line, ``show(key, None)`` removes it. What the block prints goes
+    above the lines. Off a terminal ``show`` does nothing."""
+    if not enabled():
+        yield lambda key, text: None
+        return
+    display, lines = _display(redirect=True), {}
+
+    def show(key: str, text: str | None) -> None:
+        if text is None:
+            if key in lines:
+                display.remove_task(lines.pop(key))
+        elif key in lines:
+            display.update(lines[key], description=text, refresh=True)
+        else:
+            lines[key] = display.add_task(text, total=None)
+            display.refresh()
+
+    with display:
+        yield show

@@ -67,13 +67,34 @@ def _outcome(spec) -> Finished | Broke:
         return Broke(*line_and_code(e))
 
 
+@dataclass(frozen=True)
+class Started:
+    """A worker's stage has started (what the command shows while the runs run)."""
+
+    stage: str
+
+
 def _child(spec, conn) -> None:
-    """A worker process: one run, its outcome sent back to the command."""
+    """A worker process: one run, each stage's start and then its outcome sent back to the command."""
+    from knoxel import progress
+
     os.environ["KNOXEL_PROGRESS"] = "0"  # two processes' bars on one terminal would overwrite each other
+    progress.tell(lambda stage: conn.send(Started(stage)))  # the command shows them instead
     try:
         conn.send(_outcome(spec))
     finally:
         conn.close()
+
+
+def _drain(receive, on_stage) -> Finished | Broke | None:
+    """What a worker sent since last asked: its stages' starts go to ``on_stage``; its outcome, if
+    it came, is returned. ``EOFError`` when the worker is gone without one."""
+    while receive.poll():
+        message = receive.recv()
+        if not isinstance(message, Started):
+            return message
+        on_stage(message.stage)
+    return None
 
 
 def _died(exitcode: int | None) -> Broke:
@@ -86,11 +107,12 @@ def _died(exitcode: int | None) -> Broke:
     return Broke(f"its run's process {how} before the run ended (its artifacts so far are kept)")
 
 
-def side_by_side(specs: list, workers: int) -> Iterator[Finished | Broke]:
+def side_by_side(specs: list, workers: int, on_stage=lambda i, stage: None) -> Iterator[Finished | Broke]:
     """Each spec's outcome in the order given; each run in a spawned process of its own, at most
     ``workers`` at a time. A run whose data dir an earlier one also uses starts after that one
     ends (so it finds its cached results instead of racing it). A process that dies is that run's
-    failure only. Closed early (the command interrupted), it ends every process it started."""
+    failure only. Closed early (the command interrupted), it ends every process it started.
+    ``on_stage(i, stage)`` is told each stage the i-th run starts, and ``on_stage(i, None)`` its end."""
     from multiprocessing import get_context
     from multiprocessing.connection import wait
 
@@ -116,14 +138,19 @@ def side_by_side(specs: list, workers: int) -> Iterator[Finished | Broke]:
                     raise RuntimeError(f"knoxel demo: nothing runs, yet scenario {turn + 1} has not ended")
                 wait([c for _, c in running.values()] + [p.sentinel for p, _ in running.values()])
                 for i, (proc, receive) in list(running.items()):
-                    if not receive.poll() and proc.is_alive():
-                        continue
                     try:
-                        done[i] = receive.recv()
+                        result = _drain(receive, lambda stage: on_stage(i, stage))
+                        if result is None and proc.is_alive():
+                            continue
+                        result = result or _drain(receive, lambda stage: on_stage(i, stage))
+                        if result is None:
+                            raise EOFError
+                        done[i] = result
                         proc.join()
                     except EOFError:  # it ended without sending: killed, or crashed in the interpreter
                         proc.join()
                         done[i] = _died(proc.exitcode)
+                    on_stage(i, None)
                     receive.close()
                     del running[i]
             yield done[turn]
@@ -157,7 +184,9 @@ def register(app: typer.Typer) -> None:
              jobs: Optional[int] = typer.Option(None, "--jobs", help="scenarios run at once (default: one per core)"),
              debug: bool = DEBUG) -> None:
         """Run each scenario end to end into DATA/<scenario name>, side by side, and print a summary per scenario in the order given."""
-        from contextlib import closing
+        from contextlib import ExitStack, closing
+
+        from knoxel import progress
 
         from knoxel.cli import _checked_overrides, _checked_scenario, _fail, err, line_and_code, out
         from knoxel.errors import InputError
@@ -185,7 +214,7 @@ def register(app: typer.Typer) -> None:
             raise typer.Exit(2)
 
         workers = 1 if debug else min(jobs or cores(), len(checked))
-        code, starting = 0, None
+        code, starting, stack = 0, None, ExitStack()
         try:
             if workers > 1:
                 from knoxel.prefect_server import start_soon
@@ -198,7 +227,10 @@ def register(app: typer.Typer) -> None:
             specs = [RunSpec(scenario_path=str(path), data_dir=str(Path(data) / loaded.name), overrides=overrides)
                      for _, path, loaded in checked]
             if workers > 1:
-                outcomes = side_by_side(specs, workers)
+                show = stack.enter_context(progress.board())  # on a terminal, what each run is doing
+                names = [str(scenario) for scenario, *_ in checked]
+                outcomes = side_by_side(specs, workers, lambda i, stage: show(
+                    names[i], None if stage is None else f"{names[i]}: running {stage}"))
             else:
                 outcomes = (_run(s) if debug else _outcome(s) for s in specs)
             with closing(outcomes):
@@ -218,6 +250,7 @@ def register(app: typer.Typer) -> None:
         except Exception as e:  # noqa: BLE001
             _fail(e, debug)
         finally:
+            stack.close()  # the live lines go before the command's last words
             if starting is not None:
                 starting.join()
         if code:

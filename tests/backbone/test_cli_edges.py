@@ -64,6 +64,23 @@ def test_every_flag_is_listed_as_taking_no_value():
     assert flags >= 8  # --json, --debug of most commands, --list, --dry-run, --no-movies, --keys
 
 
+def test_no_help_lists_a_value_for_a_flag_and_markup_eats_no_words():
+    """typer's own `--help` was listed as `<bool>` in every command's help; `versions`' help said
+    "`` marks one": rich markup had taken `[current]` for a style."""
+    from typer.testing import CliRunner
+
+    from knoxel.cli import app
+
+    _, names = _commands()
+    runner = CliRunner()
+    for args in ([], *([n] for n in names)):
+        r = runner.invoke(app, [*args, "--help"], env={"COLUMNS": "160", "TERM": "dumb"})
+        assert r.exit_code == 0, r.output
+        assert "<bool>" not in r.output, f"knoxel {' '.join(args)} --help:\n{r.output}"
+    r = runner.invoke(app, ["versions", "--help"], env={"COLUMNS": "160", "TERM": "dumb"})
+    assert "`[current]` marks one" in r.output, r.output
+
+
 def test_show_json_takes_no_value(tmp_path):
     # `show --json outcome`: were --json to take a value it would swallow `outcome`; as a flag the
     # artifact is read (and is missing here: exit 2, the artifact's name in the line)
