@@ -104,9 +104,13 @@ def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
 
 def _connect() -> None:
     """The shared background Prefect server (or the user's PREFECT_API_URL), once the input is known good."""
-    from knoxel.prefect_server import connect
+    from knoxel.progress import busy
 
-    connect()
+    with busy("connecting to the Prefect server"):  # its first start takes seconds, Prefect's import too
+        from knoxel.prefect_server import connect
+
+        connect()
+        import knoxel.flows.run  # noqa: F401
 
 
 def _print_stage_table(trace, title: str, outputs: bool = True) -> None:

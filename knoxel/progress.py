@@ -96,10 +96,17 @@ def status(stage: str) -> Iterator[None]:
     """A live "running <stage>" line while the block runs (see the module docstring)."""
     if _listener is not None:
         _listener(stage)
+    with busy(f"running {stage}"):
+        yield
+
+
+@contextmanager
+def busy(text: str) -> Iterator[None]:
+    """A live line saying ``text`` while the block runs (a wait that is no stage: the server's start)."""
     if not enabled():
         yield
         return
-    with _shown(f"running {stage}", None):
+    with _shown(text, None):
         yield
 
 
