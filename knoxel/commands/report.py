@@ -27,12 +27,16 @@ def register(app: typer.Typer) -> None:
 
             if not Path(data).is_dir():
                 raise InputError(f"--data {data}: no such data dir")
-            store = Store(data)
-            if store.versions("sweep") and not store.runs():
-                from knoxel.report.sweep import write_sweep_report
+            from knoxel.progress import busy
 
-                print(write_sweep_report(store, out, movies=not no_movies))
-            else:
-                print(write_report(store, out, movies=not no_movies))
+            store = Store(data)
+            with busy("writing the report"):  # on a terminal: its animations take a while
+                if store.versions("sweep") and not store.runs():
+                    from knoxel.report.sweep import write_sweep_report
+
+                    path = write_sweep_report(store, out, movies=not no_movies)
+                else:
+                    path = write_report(store, out, movies=not no_movies)
+            print(path)
         except (Exception,) as e:  # noqa: BLE001 - one line for the user
             _fail(e, debug)

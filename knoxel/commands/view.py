@@ -114,7 +114,10 @@ def register(app: typer.Typer) -> None:
                 raise InputError(f"--data {data}: no such data dir")
             if not 0 < port < 65536:
                 raise InputError(f"--port {port}: expected a TCP port, 1 to 65535")
-            paths = write_recordings(data, out, fps=fps, image_fps=image_fps)
+            from knoxel.progress import busy
+
+            with busy("writing Rerun recordings"):  # on a terminal, with a bar per recording
+                paths = write_recordings(data, out, fps=fps, image_fps=image_fps)
             if not paths:
                 raise InputError(f"--data {data}: no recorded body states (run the simulate stage first)")
             for path in paths:

@@ -87,6 +87,7 @@ def movies(summary: RunSummary) -> list[Movie]:
     says why in ``missing``."""
     from knoxel.figures.animation import (demonstration_gif, demonstration_states_gif, reproduction_gif,
                                           reproduction_states_gif)
+    from knoxel.progress import busy
 
     out: list[Movie] = []
     poses = summary.load("true_poses")
@@ -103,8 +104,9 @@ def movies(summary: RunSummary) -> list[Movie]:
                 out.append(Movie(title, None, "the scenario of this run cannot be rebuilt (file moved or changed?)"))
                 continue
             try:
-                gif = (demonstration_states_gif(scenario, demo, states, params) if states is not None
-                       else demonstration_gif(scenario, demo, poses, params))
+                with busy(f"animating {title}"):
+                    gif = (demonstration_states_gif(scenario, demo, states, params) if states is not None
+                           else demonstration_gif(scenario, demo, poses, params))
                 out.append(Movie(title, gif))
             except Exception as e:  # noqa: BLE001 - a picture must never break the report
                 out.append(Movie(title, None, f"could not render: {type(e).__name__}: {e}"))
@@ -120,8 +122,9 @@ def movies(summary: RunSummary) -> list[Movie]:
             try:
                 params = _sim_params(_params(summary, "execution_log"))
                 states = summary.load("reproduction_states")
-                gif = (reproduction_states_gif(scenario, states, params) if states is not None
-                       else reproduction_gif(scenario, log_df, summary.load("final_truth"), params))
+                with busy(f"animating the {title}"):
+                    gif = (reproduction_states_gif(scenario, states, params) if states is not None
+                           else reproduction_gif(scenario, log_df, summary.load("final_truth"), params))
                 out.append(Movie(title, gif))
             except Exception as e:  # noqa: BLE001
                 out.append(Movie(title, None, f"could not render: {type(e).__name__}: {e}"))
