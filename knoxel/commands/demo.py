@@ -79,11 +79,18 @@ def _child(spec, conn) -> None:
     from knoxel import progress
 
     os.environ["KNOXEL_PROGRESS"] = "0"  # two processes' bars on one terminal would overwrite each other
-    progress.tell(lambda stage: conn.send(Started(stage)))  # the command shows them instead
+    progress.tell(lambda stage: _tell(conn, Started(stage)))  # the command shows them instead
     try:
         conn.send(_outcome(spec))
     finally:
         conn.close()
+
+
+def _tell(conn, message: Started) -> None:
+    try:
+        conn.send(message)
+    except OSError:  # the command is gone: what it would show matters no more than the run does
+        pass
 
 
 def _drain(receive, on_stage) -> Finished | Broke | None:
