@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import os
 import sys
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext as _nothing
 from typing import Any, Callable, Iterator, Protocol
 
 
@@ -130,11 +130,13 @@ def progress(total: float | None, description: str) -> Iterator[Callable[..., No
 def board() -> Iterator[Callable[[str, str | None], None]]:
     """Live lines by key, for work that runs elsewhere (``knoxel demo``'s worker processes):
     ``show(key, text)`` sets a line, ``show(key, None)`` removes it. What the block prints goes
-    above the lines. Off a terminal ``show`` does nothing."""
+    above the lines; a ``status`` inside joins them. Off a terminal ``show`` does nothing."""
+    global _live
     if not enabled():
         yield lambda key, text: None
         return
-    display, lines = _display(redirect=True), {}
+    outer = _live  # inside another live display the lines join it: rich allows one at a time
+    display, lines = outer or _display(redirect=True), {}
 
     def show(key: str, text: str | None) -> None:
         if text is None:
@@ -146,5 +148,11 @@ def board() -> Iterator[Callable[[str, str | None], None]]:
             lines[key] = display.add_task(text, total=None)
             display.refresh()
 
-    with display:
-        yield show
+    with _nothing() if outer else display:
+        _live = display
+        try:
+            yield show
+        finally:
+            for key in list(lines):
+                show(key, None)
+            _live = outer
