@@ -125,9 +125,13 @@ def _spec(scenario: Path, data: Path, sets: Optional[list[str]]):
 
 def connect() -> None:
     """The shared background Prefect server (or the user's PREFECT_API_URL), once the input is known good."""
-    from knoxel.service.prefect_server import connect as connect_server
+    from knoxel.progress import busy
 
-    connect_server()
+    with busy("connecting to the Prefect server"):  # its first start takes seconds, Prefect's import too
+        from knoxel.service.prefect_server import connect
+
+        connect()
+        import knoxel.flows.run  # noqa: F401
 
 
 def print_stage_table(trace, title: str, outputs: bool = True) -> None:
@@ -277,7 +281,7 @@ def stage(name: str = typer.Argument(..., help="the stage to run"),
 @app.command()
 def versions(artifact: str = typer.Argument(..., help="artifact name (see `knoxel artifacts`)"),
              data: Path = DATA, debug: bool = DEBUG) -> None:
-    """One line per version of ARTIFACT, oldest first: version, stage, rows, parameters; `[current]` marks one.
+    """One line per version of ARTIFACT, oldest first: version, stage, rows, parameters; `\\[current]` marks one.
 
     The current version is the one the most recent run or single stage used or made (what
     `show`, `stage` and the Python API read by default), which after a rerun that found an
@@ -355,9 +359,10 @@ def params() -> None:
     out.print(t)
 
 
-from knoxel.cli.commands import register_all  # noqa: E402
+from knoxel.cli.commands import help_without_a_value, register_all  # noqa: E402
 
 register_all(app)
+help_without_a_value()
 
 
 def main() -> None:  # pragma: no cover - console entry
