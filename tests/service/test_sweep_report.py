@@ -12,6 +12,7 @@ loudly. experiment1's runs come from the session's sequential sweep (cached stag
 from __future__ import annotations
 
 import base64
+import html as html_module
 import io
 import json
 import re
@@ -226,7 +227,7 @@ def test_the_sweep_report_shows_rates_failures_trend_and_links(report, sweeps):
     # each failed run with the stage it failed in and why
     t2 = sweeps.tables()[-1][1].set_index(["scenario", "seed"])
     reason = t2.loc[("experiment1", 1), "error"].split(": ", 1)[1]
-    assert "<code>plan</code>" in html and reason.replace("'", "&#x27;") in html
+    assert "<code>plan</code>" in html and reason in html_module.unescape(html)  # escaped as the page's templates do
     assert "<code>concepts</code>" in html and "do not match the expected ones" in html
     # two trend plots (per scenario, per family), real PNGs
     pngs = [base64.b64decode(re.sub(r"\s+", "", b)) for b in re.findall(r"data:image/png;base64,([A-Za-z0-9+/=\s]+)", html)]
