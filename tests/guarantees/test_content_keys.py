@@ -18,7 +18,7 @@ import pytest
 
 from knoxel.store import ArtifactRef, Store
 from knoxel.tasks import ORDER, STAGES, RunSpec
-from tests.conftest import SCENARIOS
+from tests.support import SCENARIOS
 from tests.guarantees.copies import copy_project, knoxel_in
 from tests.guarantees.test_code_versions import _runs
 
