@@ -1,7 +1,8 @@
-"""The sweeps the service tests share: experiment1, seeds 1..2, once sequentially and once on Dask.
+"""The sweeps the service tests share: experiment1 and place, seeds 1..3, once sequentially and
+once on Dask (``tests.service.sweeps``).
 
-A full experiment1 run takes 15-40 s here, so each sweep is made once per session and the
-tests that only need runs to exist (failures, serving) work on copies of its data dir, where
+A full run takes 15-40 s here, so each sweep is made once per session and the tests that only
+need runs to exist (failures, serving, the history) work on copies of its data dir, where
 every stage is served from the store's cache.
 """
 
@@ -9,14 +10,14 @@ from __future__ import annotations
 
 import pytest
 
-from tests.service.sweeps import SweepRun, run_sweep
+from tests.service.sweeps import SweepRun, run_shared_sweep
 
 
 @pytest.fixture(scope="session")
 def sequential_sweep(tmp_path_factory, prefect_server) -> SweepRun:
-    return run_sweep(tmp_path_factory.mktemp("sweep") / "sequential")
+    return run_shared_sweep(tmp_path_factory.mktemp("sweep") / "sequential")
 
 
 @pytest.fixture(scope="session")
 def dask_sweep(tmp_path_factory, prefect_server) -> SweepRun:
-    return run_sweep(tmp_path_factory.mktemp("sweep") / "dask", "--runner", "dask")
+    return run_shared_sweep(tmp_path_factory.mktemp("sweep") / "dask", "--runner", "dask")

@@ -1,11 +1,12 @@
 """Issue 21 point 2: a sweep on a local Dask cluster gives what the same sweep gives sequentially.
 
-Two scenarios (experiment 1 and ``place``) times three seeds, through the real `knoxel sweep`
-CLI, once with ``--runner sequential`` and once with ``--runner dask`` (a local cluster of two
-worker processes, so runs, planners included, really run at once). Every row is compared
-column by column, read from the two ``sweep`` Parquet files with pandas (not with the
-product's own ``same_results``): learned concepts and formulas, plan cost and length, and each
-verdict. A run that failed in either sweep is a failure here too, whatever the other did.
+The session's two sweeps (``tests/service/conftest.py``): experiment 1 and ``place`` times three
+seeds, through the real `knoxel sweep` CLI, once with ``--runner sequential`` and once with
+``--runner dask`` (a local cluster of two worker processes, so runs, planners included, really
+run at once). Every row is compared column by column, read from the two ``sweep`` Parquet files
+with pandas (not with the product's own ``same_results``): learned concepts and formulas, plan
+cost and length, and each verdict. A run that failed in either sweep is a failure here too,
+whatever the other did.
 """
 
 from __future__ import annotations
@@ -18,20 +19,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tests.support import SCENARIOS, knoxel_cli
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("sweep")]  # on the session's sweeps
 
-pytestmark = pytest.mark.slow
-
-SWEPT = [SCENARIOS / "experiment1.yaml", SCENARIOS / "place.yaml"]
-SEEDS = "1..3"
 KEY = ["scenario", "seed"]
 COMPARED = ["concepts", "formulas", "plan_cost", "plan_length", "passed", "concepts_match", "goal_satisfied",
             "goal_satisfied_truth", "relations_match", "error"]
-
-
-def _sweep(data: Path, runner: str):
-    proc = knoxel_cli("sweep", *SWEPT, "--seeds", SEEDS, "--data", data, "--runner", runner, timeout=3600)  # a guard only: the two sweeps took 15 and 30+ min at load 35-45
-    return proc, _table(data)
 
 
 def _table(data: Path) -> pd.DataFrame | None:
@@ -43,9 +35,9 @@ def _table(data: Path) -> pd.DataFrame | None:
 
 
 @pytest.fixture(scope="module")
-def sweeps(tmp_path_factory, prefect_server):
-    root = tmp_path_factory.mktemp("parallel")
-    return {runner: _sweep(root / runner, runner) for runner in ("sequential", "dask")}
+def sweeps(sequential_sweep, dask_sweep):
+    return {"sequential": (sequential_sweep.proc, _table(sequential_sweep.data)),
+            "dask": (dask_sweep.proc, _table(dask_sweep.data))}
 
 
 @pytest.mark.parametrize("runner", ["sequential", "dask"])

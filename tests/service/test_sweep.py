@@ -1,7 +1,8 @@
 """`knoxel sweep` through the real CLI, Prefect server, simulator and planners.
 
-experiment1 over seeds 1..2, sequentially and on a local Dask cluster of two worker
-processes: both must give the same verdicts and the same concepts per (scenario, seed).
+The session's sweeps (experiment1 and place over seeds 1..3), sequentially and on a local Dask
+cluster of two worker processes: both must give the same verdicts and the same concepts per
+(scenario, seed).
 """
 
 import json
@@ -28,20 +29,24 @@ EXPECTED = [{"source": {"color": "yellow"}, "target": {"color": "green"}, "relat
 def test_sequential_sweep_runs_judges_and_writes_the_sweep_artifact(sequential_sweep):
     s = sequential_sweep
     assert s.proc.returncode == 0, s.proc.stderr + s.proc.stdout[-3000:]
-    assert "experiment1: 2/2 passed" in s.proc.stdout, s.proc.stdout
+    assert "experiment1: 3/3 passed" in s.proc.stdout and "place: 3/3 passed" in s.proc.stdout, s.proc.stdout
     # each run says it ended, in order, before the table (issue 22: "run k of N")
     said = [ln for ln in s.proc.stdout.splitlines() if ln.startswith("run ")]
     assert [ln.split(":")[0] + ":" + ln.split(":")[1] for ln in said] == [
-        "run 1 of 2: experiment1 seed 1", "run 2 of 2: experiment1 seed 2"], said
+        f"run {k} of 6: {name} seed {seed}" for k, (name, seed) in
+        enumerate([(n, seed) for n in ("experiment1", "place") for seed in (1, 2, 3)], start=1)], said
     assert all(ln.split(": ")[2].startswith("PASS") for ln in said), said
     df = s.table
-    assert list(df.columns) == COLUMNS and list(df.seed) == [1, 2]
+    assert list(df.columns) == COLUMNS and list(zip(df.scenario, df.seed)) == [
+        (n, seed) for n in ("experiment1", "place") for seed in (1, 2, 3)]
     assert df.passed.all() and (df.error == "").all(), df.to_dict("records")
     m = s.manifest
-    assert m["runner"] == "sequential" and m["runs"] == 2 and m["passed"] == 2 and m["seeds"] == [1, 2]
+    assert m["runner"] == "sequential" and m["runs"] == 6 and m["passed"] == 6 and m["seeds"] == [1, 2, 3]
     for r in df.itertuples():
         # each run in its own data dir, inspectable with `knoxel show --data`
-        assert r.data_dir == str(s.data / "experiment1" / f"seed-{r.seed}")
+        assert r.data_dir == str(s.data / r.scenario / f"seed-{r.seed}")
+        if r.scenario != "experiment1":
+            continue
         shown = knoxel_cli("show", "concepts", "--data", r.data_dir, "--json")
         assert shown.returncode == 0, shown.stderr
         learned = [{k: c[k] for k in ("source", "target", "relation")} for c in json.loads(shown.stdout)]
@@ -56,7 +61,7 @@ def test_sequential_sweep_runs_judges_and_writes_the_sweep_artifact(sequential_s
 def test_dask_sweep_gives_the_same_verdicts_and_concepts(sequential_sweep, dask_sweep):
     d = dask_sweep
     assert d.proc.returncode == 0, d.proc.stderr + d.proc.stdout[-3000:]
-    assert "experiment1: 2/2 passed" in d.proc.stdout, d.proc.stdout
+    assert "experiment1: 3/3 passed" in d.proc.stdout and "place: 3/3 passed" in d.proc.stdout, d.proc.stdout
     assert d.manifest["runner"] == "dask"
     assert same_results(sequential_sweep.table, d.table) == []
     # Dask's own log lines stay out of the user's way
@@ -75,9 +80,10 @@ def test_dask_runs_report_to_the_prefect_server(dask_sweep, prefect_server):
     window = FlowRunFilterStartTime(after_=datetime.fromtimestamp(dask_sweep.started, timezone.utc),
                                     before_=datetime.fromtimestamp(dask_sweep.started + dask_sweep.seconds, timezone.utc))
     with get_client(sync_client=True) as client:
+        names = sorted(f"{n}-seed-{k}" for n in ("experiment1", "place") for k in (1, 2, 3))
         runs = client.read_flow_runs(flow_run_filter=FlowRunFilter(
-            name=FlowRunFilterName(any_=["experiment1-seed-1", "experiment1-seed-2"]), start_time=window))
-        assert sorted(r.name for r in runs) == ["experiment1-seed-1", "experiment1-seed-2"]
+            name=FlowRunFilterName(any_=names), start_time=window))
+        assert sorted(r.name for r in runs) == names
         assert all(r.state.is_completed() for r in runs), [(r.name, r.state) for r in runs]
         from prefect.client.schemas.filters import TaskRunFilter, TaskRunFilterFlowRunId
 

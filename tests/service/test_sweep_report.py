@@ -6,7 +6,7 @@ sweep passes. Before the second, seed 1 of experiment1 is made to fail for real 
 plan (a file where its plan versions go), and the second sweep sets a parameter that breaks
 what `place` learns (`learn.place_decimals=0` rounds the learned place to the desk origin),
 so its runs are judged failures: the sweep is below the default --min-pass and must fail
-loudly. experiment1's runs come from the session's sequential sweep (cached stages).
+loudly. The runs of the first come from the session's sequential sweep (cached stages).
 """
 
 from __future__ import annotations
@@ -99,7 +99,9 @@ def sweeps(sequential_sweep, tmp_path_factory, prefect_server) -> Sweeps:
     (s.root / "sc").mkdir()
     for path, family in zip(s.scenarios, ("stack", "place")):
         path.write_text((SCENARIOS / path.name).read_text() + f"\nfamily: {family}\n")
-    shutil.copytree(sequential_sweep.data / "experiment1", s.data / "experiment1")  # its runs' stages are cached
+    for name in ("experiment1", "place"):  # seeds 1..2 of the session's sweep: every stage cached
+        for seed in (1, 2):
+            shutil.copytree(sequential_sweep.data / name / f"seed-{seed}", s.data / name / f"seed-{seed}")
     s.procs.append(s.sweep())
     s.automation = _automation(s.hook, s.root)  # before the failing sweep
     plan = s.data / "experiment1" / "seed-1" / "plan.parquet"
