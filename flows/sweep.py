@@ -1,7 +1,8 @@
 """Flow `sweep` (EVALUATION ONLY): each scenario for each seed as a full run, judged by the rule of docs/scenarios.md.
 
 Every run is the ``run`` flow of ``flows.run`` (the same stages, as a Prefect subflow named
-``<scenario>-seed-<n>``) with ``RunSpec(seed=n)``, in its own data dir
+``<scenario>-seed<n>``, as a plain ``knoxel run`` names it; the sweep's own flow run is
+``sweep-<scenarios>-seeds<seeds>``) with ``RunSpec(seed=n)``, in its own data dir
 ``DATA/<scenario>/seed-<n>/`` so that ``knoxel show ... --data DATA/<scenario>/seed-<n>``
 shows what it learned. Each run is wrapped in one Prefect task, ``sweep-run``, which judges
 the run by ``knoxel.evaluation.judge.judge`` against the scenario's ``expect`` block (evaluation only:
@@ -122,7 +123,7 @@ def judge_run(spec: RunSpec, name: str, trace=None, error: str = "", seconds: fl
                        seconds=seconds, error=error)
 
 
-@task(name="sweep-run", task_run_name="{name}-seed-{spec.seed}", cache_policy=NO_CACHE, persist_result=False,
+@task(name="sweep-run", task_run_name="{name}-seed{spec.seed}", cache_policy=NO_CACHE, persist_result=False,
       retries=0)
 def sweep_run(spec: RunSpec, name: str) -> dict[str, Any]:
     """One full run of the sweep, judged; never raises for a failing run (the row has the error)."""
@@ -132,7 +133,7 @@ def sweep_run(spec: RunSpec, name: str) -> dict[str, Any]:
     records_before = len(Store(spec.data_dir).runs())
     trace, error = None, ""
     try:
-        trace = run_flow.with_options(flow_run_name=f"{name}-seed-{spec.seed}")(spec)
+        trace = run_flow(spec)  # named by the run flow itself, as a plain `knoxel run` is
     except Exception as e:  # noqa: BLE001 - the sweep records it and goes on
         error = helpers.one_line(e)
     return judge_run(spec, name, trace, error, time.time() - started, records_before)
@@ -207,7 +208,34 @@ def _run_sequential(runs: list[tuple[str, RunSpec]]) -> list[dict[str, Any]]:
     return rows
 
 
-@flow(name="knoxel-sweep", log_prints=False, validate_parameters=True)
+def _seeds_name(seeds: list[int]) -> str:
+    """``1-3`` for a range of consecutive seeds, else ``1,4,7``."""
+    seeds = list(dict.fromkeys(int(s) for s in seeds))
+    if len(seeds) > 1 and seeds == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ",".join(map(str, seeds))
+
+
+def sweep_run_name(scenarios: list[str], seeds: list[int]) -> str:
+    """A sweep's flow run name in Prefect's UI: ``sweep-experiment1-seeds1-2`` (its scenarios and seeds)."""
+    from knoxel.scenario import load_scenario
+
+    names = []
+    for path in scenarios:
+        try:
+            names.append(load_scenario(path).name)
+        except Exception:  # noqa: BLE001 - a bad scenario fails in the flow's body, with its own error
+            names.append(Path(path).stem)
+    return f"sweep-{'+'.join(dict.fromkeys(names))}-seeds{_seeds_name(seeds)}"
+
+
+def _flow_run_name() -> str:
+    from prefect.runtime import flow_run
+
+    return sweep_run_name(flow_run.parameters["scenarios"], flow_run.parameters["seeds"])
+
+
+@flow(name="knoxel-sweep", log_prints=False, validate_parameters=True, flow_run_name=_flow_run_name)
 def sweep(scenarios: list[str], seeds: list[int], data_dir: str,
           runner: Literal["sequential", "dask"] = "sequential", address: str | None = None,
           overrides: dict[str, Any] | None = None, min_pass: float = helpers.MIN_PASS):

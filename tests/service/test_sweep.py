@@ -63,26 +63,44 @@ def test_dask_sweep_gives_the_same_verdicts_and_concepts(sequential_sweep, dask_
     assert "distributed." not in d.proc.stderr, d.proc.stderr[-2000:]
 
 
+NAMES = ["experiment1-seed1", "experiment1-seed2", "sweep-experiment1-seeds1-2"]
+
+
+def _flow_runs(sweep, client):
+    """The flow runs of the session's server that started during ``sweep``, with knoxel's names."""
+    from datetime import datetime, timezone
+
+    from prefect.client.schemas.filters import FlowRunFilter, FlowRunFilterName, FlowRunFilterStartTime
+
+    window = FlowRunFilterStartTime(after_=datetime.fromtimestamp(sweep.started, timezone.utc),
+                                    before_=datetime.fromtimestamp(sweep.started + sweep.seconds, timezone.utc))
+    return client.read_flow_runs(flow_run_filter=FlowRunFilter(start_time=window, name=FlowRunFilterName(any_=NAMES)))
+
+
+@pytest.mark.slow
+def test_sweep_flow_runs_are_named_after_their_scenarios_and_seeds(sequential_sweep, prefect_server):
+    """The sweep's flow run says what it sweeps; its runs are named as a plain `knoxel run` names its run."""
+    from prefect.client.orchestration import get_client
+
+    assert sequential_sweep.proc.returncode == 0
+    with get_client(sync_client=True) as client:
+        runs = _flow_runs(sequential_sweep, client)
+    assert sorted(r.name for r in runs) == NAMES
+
+
 @pytest.mark.slow
 def test_dask_runs_report_to_the_prefect_server(dask_sweep, prefect_server):
     """The runs made inside the Dask workers are flow runs (with their stage tasks) on the session's server."""
-    from datetime import datetime, timezone
-
     from prefect.client.orchestration import get_client
-    from prefect.client.schemas.filters import FlowRunFilter, FlowRunFilterName, FlowRunFilterStartTime
+    from prefect.client.schemas.filters import TaskRunFilter, TaskRunFilterFlowRunId
 
     assert dask_sweep.proc.returncode == 0
-    window = FlowRunFilterStartTime(after_=datetime.fromtimestamp(dask_sweep.started, timezone.utc),
-                                    before_=datetime.fromtimestamp(dask_sweep.started + dask_sweep.seconds, timezone.utc))
     with get_client(sync_client=True) as client:
-        runs = client.read_flow_runs(flow_run_filter=FlowRunFilter(
-            name=FlowRunFilterName(any_=["experiment1-seed-1", "experiment1-seed-2"]), start_time=window))
-        assert sorted(r.name for r in runs) == ["experiment1-seed-1", "experiment1-seed-2"]
+        runs = _flow_runs(dask_sweep, client)
+        assert sorted(r.name for r in runs) == NAMES  # the same names as a sequential sweep's
         assert all(r.state.is_completed() for r in runs), [(r.name, r.state) for r in runs]
-        from prefect.client.schemas.filters import TaskRunFilter, TaskRunFilterFlowRunId
-
-        tasks = client.read_task_runs(task_run_filter=TaskRunFilter(flow_run_id=TaskRunFilterFlowRunId(
-            any_=[r.id for r in runs])))
+        children = [r.id for r in runs if not r.name.startswith("sweep-")]
+        tasks = client.read_task_runs(task_run_filter=TaskRunFilter(flow_run_id=TaskRunFilterFlowRunId(any_=children)))
     assert {t.name.rsplit("-", 1)[0] for t in tasks} >= {"simulate", "concepts", "plan", "outcome"}
 
 
