@@ -182,15 +182,20 @@ def _shared_api() -> Iterator[None]:
 
 
 def _run_dask(runs: list[tuple[str, RunSpec]], address: str | None) -> list[dict[str, Any]]:
+    from knoxel import progress
+
     rows = []
-    with _shared_api(), warnings.catch_warnings(), _dask_runner(address) as runner:
+    with _shared_api(), warnings.catch_warnings(), _dask_runner(address) as runner, progress.board() as show:
         warnings.filterwarnings("ignore", message="Port .* is already in use")  # the dashboard takes another
         futures = [(name, spec, runner.submit(sweep_run, {"spec": spec, "name": name})) for name, spec in runs]
-        for name, spec, future in futures:
+        for k, (name, spec, _) in enumerate(futures, 1):  # its stages run in a worker, out of this display's sight
+            show(str(k), f"{_which(k, len(runs), name, spec)}: on a Dask worker")
+        for k, (name, spec, future) in enumerate(futures, 1):
             try:
                 rows.append(future.result())
             except Exception as e:  # noqa: BLE001 - a crashed worker is a failed run, not a failed sweep
                 rows.append(judge_run(spec, name, None, f"worker: {helpers.one_line(e)}"))
+            show(str(k), None)
             _said(len(rows), len(runs), rows[-1])
     return rows
 
@@ -200,10 +205,17 @@ def _said(k: int, n: int, row: dict[str, Any]) -> None:
     print(helpers.progress_line(k, n, row), flush=True)
 
 
+def _which(k: int, n: int, name: str, spec: RunSpec) -> str:
+    return f"run {k} of {n}: {name} seed {spec.seed}"
+
+
 def _run_sequential(runs: list[tuple[str, RunSpec]]) -> list[dict[str, Any]]:
+    from knoxel import progress
+
     rows = []
-    for name, spec in runs:
-        rows.append(sweep_run(spec, name))
+    for k, (name, spec) in enumerate(runs, 1):
+        with progress.within(_which(k, len(runs), name, spec)):  # the live line says which run it is
+            rows.append(sweep_run(spec, name))
         _said(len(rows), len(runs), rows[-1])
     return rows
 

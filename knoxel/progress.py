@@ -1,5 +1,6 @@
 """Progress on a terminal: a live "running <stage>" line for every stage, bars for long loops.
 
+    with within("run 1 of 2: experiment1 seed 1"):   # a sweep, around each run (optional)
     with status("simulate"):                 # the flow, around each stage
         with progress(total, "simulating demonstrations") as advance:   # inside a long stage
             for step in steps:
@@ -36,6 +37,21 @@ _live: Any = None
 # Told the name of each stage as it starts, terminal or not: a `knoxel demo` worker process,
 # whose own terminal output would overwrite its siblings', tells its parent (``board``).
 _listener: Callable[[str], None] | None = None
+
+
+# What the stage lines are part of ("run 2 of 4: experiment1 seed 2", a sweep's run), or "".
+_within = ""
+
+
+@contextmanager
+def within(text: str) -> Iterator[None]:
+    """Inside the block, every stage's line starts with ``text: `` (which run of a sweep it is)."""
+    global _within
+    outer, _within = _within, text
+    try:
+        yield
+    finally:
+        _within = outer
 
 
 def tell(listener: Callable[[str], None] | None) -> None:
@@ -96,7 +112,7 @@ def status(stage: str) -> Iterator[None]:
     """A live "running <stage>" line while the block runs (see the module docstring)."""
     if _listener is not None:
         _listener(stage)
-    with busy(f"running {stage}"):
+    with busy(f"{_within}: running {stage}" if _within else f"running {stage}"):
         yield
 
 

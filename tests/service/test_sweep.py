@@ -105,6 +105,23 @@ def test_dask_runs_report_to_the_prefect_server(dask_sweep, prefect_server):
 
 
 @pytest.mark.slow
+def test_the_live_line_says_which_run_of_the_sweep_is_running(sequential_sweep, tmp_path):
+    """On a terminal each stage's line names its run (issue 22: sweeps show no "run k of N");
+    a copy of the session's sweep, every stage served from the cache, on a pseudo-terminal."""
+    from tests.e2e.test_run_progress import _run_on_a_terminal
+
+    assert sequential_sweep.proc.returncode == 0
+    data = tmp_path / "tty"
+    shutil.copytree(sequential_sweep.data, data)
+    code, shown = _run_on_a_terminal(["sweep", str(EXPERIMENT1), "--seeds", SEEDS, "--data", str(data)])
+    assert code == 0, shown[-3000:]
+    for k in (1, 2):
+        for stage in ("simulate", "concepts", "execute"):
+            assert f"run {k} of 2: experiment1 seed {k}: running {stage}" in shown, (k, stage, shown[-3000:])
+    assert "run 2 of 2: experiment1 seed 2: PASS" in shown
+
+
+@pytest.mark.slow
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(sequential_sweep, tmp_path):
     """Seed 1's data dir cannot take a new plan version (a file where its folder goes): that run
     fails for real in stage plan; seed 2 (all stages cached) still runs and passes."""
