@@ -424,7 +424,12 @@ def parse_scenario(data: Any, source: str = "<scenario>") -> Scenario:
         return Scenario.model_validate(data)
     except ValidationError as err:
         path, msg = _first_error(err)
-        more = len(_unexplained(err.errors())) - 1
+        unexplained = _unexplained(err.errors())
+        # every unknown key is named with its suggestion: two typos are not one and "1 more"
+        unknown = [e for e in unexplained if e["type"] == "extra_forbidden"]
+        also = [f"{_format_loc(tuple(e['loc']))}: {_unknown_key(tuple(e['loc']))}" for e in unknown[1:]]
+        more = len(unexplained) - 1 - len(also)
+        msg += f" (also {'; '.join(also)})" if also else ""
         raise ScenarioError(source, path, msg + (f" (and {more} more)" if more > 0 else "")) from None
 
 

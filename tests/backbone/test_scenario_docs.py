@@ -141,6 +141,21 @@ def test_an_unknown_key_like_no_known_one_gets_no_guess_and_other_faults_still_c
     assert _fault(data).message.endswith("did you mean `demonstrations`? (and 1 more)")
 
 
+def test_every_misspelt_key_is_named_in_the_one_error(tmp_path):
+    """Two typos, one at the top and one nested: both named with their guesses, one line, exit 2."""
+    data = yaml.safe_load((SCENARIOS / "experiment1.yaml").read_text())
+    data["sede"] = data.pop("seed")
+    data["vision"]["sigm"] = data["vision"].pop("sigma")
+    f = tmp_path / "typos.yaml"
+    f.write_text(yaml.safe_dump(data))
+    r = knoxel_cli("run", f, "--data", tmp_path / "d")
+    assert r.returncode == 2, r.stderr
+    err = r.stderr.strip()
+    assert len(err.splitlines()) == 1 and "more)" not in err, err  # their own "missing" keys do not count
+    assert "sede: unknown key `sede`; did you mean `seed`?" in err, err
+    assert "vision.sigm: unknown key `sigm`; did you mean `sigma`?" in err, err
+
+
 def test_the_console_reports_a_typo_in_one_line(tmp_path):
     data = yaml.safe_load((SCENARIOS / "experiment1.yaml").read_text())
     data["demonstration"] = data.pop("demonstrations")
