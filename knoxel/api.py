@@ -116,8 +116,18 @@ class RunResult:
 
 
 def load(data: str | Path) -> DataDir:
-    """The artifacts of a data dir (see ``DataDir``)."""
-    return DataDir(data)
+    """The artifacts of a data dir (see ``DataDir``); a path that is no knoxel data dir is an ``InputError``."""
+    from knoxel.errors import InputError
+    from knoxel.store import RUNS
+
+    path = Path(data)
+    if not path.is_dir():
+        raise InputError(f"{path}: no such data dir" if not path.exists() else f"{path}: not a folder, so no data dir")
+    d = DataDir(path)
+    # a data dir has run records or an artifact's folder: anything else is the wrong path, not an empty result
+    if not (d.store.root / RUNS).is_dir() and not any(d.store.artifact_dir(e.name).is_dir() for e in d.store.catalog):
+        raise InputError(f"{path}: not a knoxel data dir (no artifacts, no run records)")
+    return d
 
 
 def run(scenario: str | Path, data: str | Path = "data", overrides: Mapping[str, Any] | None = None,
