@@ -1,5 +1,5 @@
 """`knoxel view --serve`: Rerun's web viewer, headless: it serves, prints the address a browser
-opens, and Ctrl-C (SIGINT) stops it and everything it started, with exit 0; a port already
+opens, and Ctrl-C (SIGINT) or SIGTERM stops it and everything it started, with exit 0; a port already
 taken is one line and a non-zero exit.
 
 Real processes throughout: the `knoxel` command, Rerun's viewer, HTTP from this test.
@@ -71,7 +71,30 @@ def data(scenario_runs):
     return data
 
 
-def test_serve_answers_http_and_stops_cleanly_on_ctrl_c(data, tmp_path):
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    out = []
+    for d in os.listdir("/proc"):
+        try:
+            with open(f"/proc/{d}/stat") as f:
+                stat = f.read()
+        except (FileNotFoundError, NotADirectoryError, PermissionError, ProcessLookupError):
+            continue
+        if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+            out.append(int(d))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_serve_answers_http_and_stops_cleanly(data, tmp_path, sig):
     port = _free_port()
     proc = _view(data, tmp_path / "rrd", port)
     try:
@@ -81,7 +104,10 @@ def test_serve_answers_http_and_stops_cleanly_on_ctrl_c(data, tmp_path):
         with urllib.request.urlopen(url.group(1), timeout=30) as r:
             assert r.status == 200 and b"<html" in r.read().lower()
         assert _listening(data_port)
-        proc.send_signal(signal.SIGINT)
+        started = _children(proc.pid)  # Rerun's script (its viewer is that script's child)
+        started += [c for p in started for c in _children(p)]
+        assert started, "knoxel view --serve started no process"
+        proc.send_signal(sig)
         out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
@@ -89,6 +115,7 @@ def test_serve_answers_http_and_stops_cleanly_on_ctrl_c(data, tmp_path):
     assert proc.returncode == 0, err
     assert "stopped" in out and "Traceback" not in err, (out, err)
     assert not _listening(port) and not _listening(data_port)  # nothing it started is left serving
+    assert [p for p in started if _alive(p)] == []  # nor running at all
 
 
 def test_a_port_in_use_is_one_line_and_a_failure(data, tmp_path):

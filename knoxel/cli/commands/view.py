@@ -2,11 +2,12 @@
 
 With ``--serve`` it then runs Rerun's own web viewer on them (the ``rerun`` program of the
 rerun-sdk package: no display needed) and prints the one address a browser opens them at;
-Ctrl-C stops it (exit 0). Rerun picks its data port itself, so two viewers do not collide.
+Ctrl-C or SIGTERM stops it (exit 0). Rerun picks its data port itself, so two viewers do not collide.
 """
 
 from __future__ import annotations
 
+import contextlib
 import re
 import subprocess
 import sys
@@ -41,7 +42,8 @@ def serve(paths: list[Path], port: int) -> int:
     reader = threading.Thread(target=_announce, args=(proc.stderr, port, said), daemon=True)
     reader.start()
     try:
-        code = proc.wait()
+        with _term_as_ctrl_c():
+            code = proc.wait()
     except KeyboardInterrupt:
         _stop(proc)
         print("Rerun's web viewer stopped", flush=True)
@@ -49,6 +51,22 @@ def serve(paths: list[Path], port: int) -> int:
     reader.join(2)
     raise KnoxelError(f"rerun --serve-web on port {port} ended with code {code}: "
                       f"{' / '.join(said) or 'it said nothing'}")
+
+
+@contextlib.contextmanager
+def _term_as_ctrl_c():
+    """SIGTERM (``kill``, a service manager) stops the viewer as Ctrl-C does: Python's default for
+    it ends this process at once and leaves Rerun's group, in a process group of its own, serving."""
+    import signal
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def _announce(stream, port: int, said: deque) -> None:
