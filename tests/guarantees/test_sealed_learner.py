@@ -193,7 +193,7 @@ def test_a_cached_learning_stage_spawns_no_child(run_spec):
     execute_stage(STAGES["keyframes"], run_spec, inputs)
     with runner.learner() as child:
         _, ran = execute_stage(STAGES["keyframes"], run_spec, inputs)
-        assert not ran and child._pool is None
+        assert not ran and child._child is None
 
 
 # ------------------------------------------------------------------ the five ways out, planted

@@ -1,24 +1,28 @@
-"""The pipeline's side of the sealed learner: one spawned child per flow run, reused by its stages.
+"""The pipeline's side of the sealed learner: one child process per flow run, reused by its stages.
 
 ``learner()`` opens a sealed learner for what runs inside it (a flow run); its child process is
-spawned when the first stage needs it (a run whose learning stages are all cached spawns none)
-and ends with the block. ``run_sealed`` outside such a block spawns a child for that one stage.
+started when the first stage needs it (a run whose learning stages are all cached starts none)
+and ends with the block. ``run_sealed`` outside such a block starts a child for that one stage.
+
+The child is a fresh interpreter, ``python -m knoxel.learn.sealed`` (``serve``), talking over
+its stdin and stdout: not a multiprocessing spawn, which runs the caller's main module again in
+the child (a script calling ``knoxel.run`` without an ``if __name__ == "__main__"`` guard).
 """
 
 from __future__ import annotations
 
 import contextlib
-import multiprocessing
 import os
+import pickle
+import subprocess
+import sys
 import threading
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from contextvars import ContextVar
 from pathlib import Path
 from typing import Any, Iterator
 
-from knoxel.learn.sealed.child import run_stage
-from knoxel.learn.sealed.guard import seal
+# -P: the folder the pipeline runs in is not put on the child's sys.path (it gets the parent's own)
+COMMAND = (sys.executable, "-P", "-m", "knoxel.learn.sealed")
 
 
 def _naming(places: tuple[str, ...]) -> tuple[str, ...]:
@@ -28,33 +32,48 @@ def _naming(places: tuple[str, ...]) -> tuple[str, ...]:
 
 
 class Learner:
-    """A sealed child process, spawned on first use and kept for the stages that follow."""
+    """A sealed child process, started on first use and kept for the stages that follow."""
 
     def __init__(self) -> None:
-        self._pool: ProcessPoolExecutor | None = None
+        self._child: subprocess.Popen | None = None
         self._lock = threading.Lock()
+
+    def _start(self) -> subprocess.Popen:
+        child = subprocess.Popen(COMMAND, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        child.stdin.write(pickle.dumps(list(sys.path)))
+        child.stdin.flush()
+        return child
 
     def run(self, target: str, stage: str, params: dict[str, Any], handed: dict[str, Any],
             tables: dict[str, Any], hide: tuple[str, ...]) -> dict[str, Any]:
-        with self._lock:
-            if self._pool is None:
-                if multiprocessing.current_process().daemon:
-                    raise RuntimeError(f"stage {stage}: the sealed learner cannot start in a daemonic process "
-                                       f"(a dask worker: set distributed.worker.daemon to false)")
-                self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                                                 initializer=seal)
-            pool = self._pool
-        try:
-            return pool.submit(run_stage, target, stage, params, handed, tables, _naming(hide)).result()
-        except BrokenProcessPool as e:
-            raise RuntimeError(f"stage {stage}: the sealed learner's process ended before the stage did "
-                               f"({e})") from e
+        with self._lock:  # one call at a time on the one pipe
+            if self._child is None:
+                self._child = self._start()
+            child = self._child
+            try:
+                child.stdin.write(pickle.dumps((target, stage, params, handed, tables, _naming(hide))))
+                child.stdin.flush()
+                status, value = pickle.load(child.stdout)
+            except (EOFError, OSError, pickle.UnpicklingError) as e:
+                raise RuntimeError(f"stage {stage}: the sealed learner's process ended before the stage did "
+                                   f"(exit code {child.poll()}: {type(e).__name__})") from e
+        if status == "error":
+            raise value
+        return value
 
-    def close(self) -> None:
+    def close(self, grace: float = 30.0) -> None:
         with self._lock:
-            pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
+            child, self._child = self._child, None
+        if child is None:
+            return
+        with contextlib.suppress(OSError):
+            child.stdin.close()  # its end of input: the child leaves its loop and exits
+        try:
+            child.wait(timeout=grace)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
+        child.stdout.close()
 
 
 _CURRENT: ContextVar[Learner | None] = ContextVar("knoxel_sealed_learner", default=None)
