@@ -91,3 +91,24 @@ def test_bad_input_is_one_error_and_writes_nothing(tmp_path):
         knoxel.run("experiment1", data=tmp_path / "d", overrides={"learn.no_such_parameter": 1})
     assert "no_such_parameter" in str(e.value)
     assert not (tmp_path / "d").exists()
+
+
+def test_a_script_without_a_main_guard_runs_once(tmp_path, prefect_server):
+    """A plain script calling knoxel.run at its top level (no ``if __name__ == "__main__":``): the
+    sealed learner's process must not run it again (multiprocessing's spawn did: a second flow run)."""
+    import subprocess
+    import sys
+
+    data = tmp_path / "d"
+    script = tmp_path / "unguarded.py"
+    script.write_text("import knoxel\n"
+                      f"r = knoxel.run('experiment1', data={str(data)!r}, until='keyframes')\n"
+                      "print('script ran:', dict(zip(r.stages.stage, r.stages.state))['keyframes'])\n")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=tmp_path, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "Traceback" not in proc.stderr, proc.stderr[-3000:]
+    said = (proc.stdout + proc.stderr).count("script ran:")
+    assert said == 1 and "script ran: Completed" in proc.stdout, (proc.stdout, proc.stderr[-2000:])
+    records = [json.loads(f.read_text()) for f in (data / "runs").glob("*.json")]
+    assert len(records) == 1, records  # one flow run wrote its record
+    assert "keyframes" in records[0]["artifacts"]  # and the sealed stage ran in it
