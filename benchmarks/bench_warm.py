@@ -53,9 +53,14 @@ def measure(scenario: str = "experiment1", repeat: int = 3) -> dict:
     try:
         bare = statistics.median(_timed([str(BIN / "python"), "-c", "import prefect"], env) for _ in range(repeat))
         first = _timed([*knoxel, "run", sc, "--data", data], env)
-        warm = statistics.median(_timed([*knoxel, "run", sc, "--data", data], env) for _ in range(repeat))
         api = [str(BIN / "python"), "-c", f"import knoxel; knoxel.run({sc!r}, data={data!r})"]
-        api_warm = statistics.median(_timed(api, env) for _ in range(repeat))
+        # side by side, a fresh process each: the command and the API in turn, so a change in the
+        # machine's load falls on both alike
+        cli_walls, api_walls = [], []
+        for _ in range(repeat):
+            cli_walls.append(_timed([*knoxel, "run", sc, "--data", data], env))
+            api_walls.append(_timed(api, env))
+        warm, api_warm = statistics.median(cli_walls), statistics.median(api_walls)
         stage_walls, stage_own = [], []
         for value in STAGE_VALUES[:repeat]:
             stage_walls.append(_timed([*knoxel, "stage", "concepts", sc, "--data", data,

@@ -71,8 +71,11 @@ class DataDir:
         return self.store.current(name, version)
 
     def read(self, name: str, version: str | None = None) -> Any:
-        """An artifact's version: a DataFrame for a table, a PIL image, text or a dict otherwise."""
-        return self.store.load(self.ref(name, version))
+        """An artifact's version: a DataFrame for a table, a PIL image, text or a dict otherwise.
+
+        Read as `knoxel show` reads it (``Store.peek``): its checksum checked, a table with plain
+        pandas; its schema was checked when it was written, and pandera's import costs seconds."""
+        return self.store.peek(self.ref(name, version))
 
     def __getitem__(self, name: str) -> Any:
         return self.read(name)
@@ -173,10 +176,10 @@ def _result(data: DataDir, trace, expect) -> RunResult:
     refs = trace.refs
     store = data.store
 
-    def table(name: str):
-        return store.load(refs[name]) if name in refs else None
+    def table(name: str):  # as `knoxel show` reads it: checksum checked, no schema import (DataDir.read)
+        return store.peek(refs[name]) if name in refs else None
 
-    record = store.load(refs["outcome"]) if "outcome" in refs else None
+    record = table("outcome")
     verdict = None
     if expect is not None and "concepts" in refs:
         from knoxel.evaluation.judge import judge
