@@ -71,8 +71,11 @@ class DataDir:
         return self.store.current(name, version)
 
     def read(self, name: str, version: str | None = None) -> Any:
-        """An artifact's version: a DataFrame for a table, a PIL image, text or a dict otherwise."""
-        return self.store.load(self.ref(name, version))
+        """An artifact's version: a DataFrame for a table, a PIL image, text or a dict otherwise.
+
+        Read as `knoxel show` reads it (``Store.peek``): its checksum checked, a table with plain
+        pandas; its schema was checked when it was written, and pandera's import costs seconds."""
+        return self.store.peek(self.ref(name, version))
 
     def __getitem__(self, name: str) -> Any:
         return self.read(name)
@@ -116,8 +119,18 @@ class RunResult:
 
 
 def load(data: str | Path) -> DataDir:
-    """The artifacts of a data dir (see ``DataDir``)."""
-    return DataDir(data)
+    """The artifacts of a data dir (see ``DataDir``); a path that is no knoxel data dir is an ``InputError``."""
+    from knoxel.errors import InputError
+    from knoxel.store import RUNS
+
+    path = Path(data)
+    if not path.is_dir():
+        raise InputError(f"{path}: no such data dir" if not path.exists() else f"{path}: not a folder, so no data dir")
+    d = DataDir(path)
+    # a data dir has run records or an artifact's folder: anything else is the wrong path, not an empty result
+    if not (d.store.root / RUNS).is_dir() and not any(d.store.artifact_dir(e.name).is_dir() for e in d.store.catalog):
+        raise InputError(f"{path}: not a knoxel data dir (no artifacts, no run records)")
+    return d
 
 
 def run(scenario: str | Path, data: str | Path = "data", overrides: Mapping[str, Any] | None = None,
@@ -163,10 +176,10 @@ def _result(data: DataDir, trace, expect) -> RunResult:
     refs = trace.refs
     store = data.store
 
-    def table(name: str):
-        return store.load(refs[name]) if name in refs else None
+    def table(name: str):  # as `knoxel show` reads it: checksum checked, no schema import (DataDir.read)
+        return store.peek(refs[name]) if name in refs else None
 
-    record = store.load(refs["outcome"]) if "outcome" in refs else None
+    record = table("outcome")
     verdict = None
     if expect is not None and "concepts" in refs:
         from knoxel.evaluation.judge import judge
