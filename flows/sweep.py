@@ -144,10 +144,7 @@ def _dask_runner(address: str | None):
 
     if address:
         return DaskTaskRunner(address=address)
-    import dask
-
-    # a worker's run spawns the sealed learner (knoxel.learn.sealed), which a daemonic process may not
-    dask.config.set({"distributed.worker.daemon": False})
+    # the sealed learner a worker's run starts is a plain subprocess: daemonic workers may start it
     return DaskTaskRunner(cluster_kwargs=dict(LOCAL_CLUSTER))
 
 
