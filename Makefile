@@ -28,7 +28,8 @@ demo: $(BIN)/knoxel
 test: $(BIN)/knoxel
 	$(BIN)/pytest -q -n $(JOBS) $(ARGS)
 
-# Everything but the end-to-end runs (the tests marked slow): the quick loop while changing code.
+# Everything but the tests marked slow (the end-to-end runs and the others of 15 s or more): the quick loop
+# while changing code.
 test-fast: $(BIN)/knoxel
 	$(BIN)/pytest -q -n $(JOBS) -m "not slow" $(ARGS)
 

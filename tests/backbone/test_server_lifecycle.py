@@ -21,6 +21,8 @@ import pytest
 from knoxel.service import prefect_server
 from knoxel.service.prefect_server import Files, ensure, read_record
 
+pytestmark = pytest.mark.slow  # real servers started, hung, killed and replaced: 20-40 s each
+
 ROOT = Path(__file__).resolve().parents[2]
 
 # A knoxel command's use of the server: connect, say where, then wait as long as told.

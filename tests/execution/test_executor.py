@@ -147,6 +147,7 @@ def test_failures_end_without_raising(exp1):
 
 
 # ---------------------------------------------------------------------------------- experiment 2
+@pytest.mark.slow  # experiment 2's whole plan and a replan, executed: 30 s
 def test_experiment2_injected_fault_is_seen_and_replanned(exp2):
     """All eight placements of a hand-written plan; the last one drops the cube for real half-way.
     The camera sees it is not in the pallet, the real planner plans the rest, and the goal holds."""

@@ -36,7 +36,7 @@ def _execute(scenario, steps, concepts, params: SimParams):
         return result, dict(world.rest.counts), true_scene(world)
 
 
-@pytest.mark.parametrize("which", ["exp1", "exp2"])
+@pytest.mark.parametrize("which", ["exp1", pytest.param("exp2", marks=pytest.mark.slow)])  # exp2: two executions, 30 s
 def test_execution_logs_the_same_looks_and_verdicts(which, request):
     scenario = request.getfixturevalue(which)
     # experiment 2: its first two fetches (eight steps) keep the test short

@@ -135,6 +135,7 @@ def _edit(path: Path) -> bytes:
     return old
 
 
+@pytest.mark.slow  # every stage's key computed again for each of 100+ module edits: 50 s
 def test_every_module_edit_reruns_exactly_the_stages_that_run_it(project_copy):
     root = project_copy.resolve()
     # a stage declared in one module whose code is in another (a sealed one) runs both

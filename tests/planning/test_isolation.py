@@ -64,6 +64,7 @@ def _check(k: int, plan: pd.DataFrame) -> None:
     assert k < 4 or ("on", f"p{k}_red", f"p{k}_yellow") in facts
 
 
+@pytest.mark.slow  # eight real planner processes at once
 def test_eight_problems_at_once_from_one_folder_each_get_their_own_plan(tmp_path, monkeypatch):
     work = tmp_path / "work"
     work.mkdir()

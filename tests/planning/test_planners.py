@@ -47,6 +47,7 @@ def default_plans(exp1_task, exp2_task):
     return solve(exp1_task, default), solve(exp2_task, default)
 
 
+@pytest.mark.slow  # the optimal planner on experiment 2's whole task: 20 s
 def test_default_planner_is_optimal_on_both_paper_scenes(default_plans, exp1_task, exp2_task):
     p1, p2 = default_plans
     assert set(p1.planner) == set(p2.planner) == {"symk"} and p1.optimal.all() and p2.optimal.all()

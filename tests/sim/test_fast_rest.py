@@ -32,7 +32,7 @@ REST_TIME = 1.5  # s: how far apart the moments a rocking object counts as at re
 STEP_FIELDS = ["demo", "step", "action", "source_id", "target_id", "succeeded", "held_at_end", "attempts"]
 
 
-@pytest.fixture(scope="module", params=["exp1", "exp2"])
+@pytest.fixture(scope="module", params=["exp1", pytest.param("exp2", marks=pytest.mark.slow)])  # exp2: 20 s
 def pair(request):
     """(scenario, fast record, reference record)."""
     scenario = request.getfixturevalue(request.param)
