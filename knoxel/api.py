@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import contextlib
 import io
-from dataclasses import dataclass
+import json
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping
 
@@ -103,15 +105,41 @@ class DataDir:
 
 @dataclass(frozen=True)
 class RunResult:
-    """What ``knoxel.run`` did: each stage's state and the run's main artifacts."""
+    """What ``knoxel.run`` did: each stage's state and the run's main artifacts.
+
+    The tables are read when first asked for (and kept): a run whose caller wants only the
+    outcome costs what the command line costs, without pandas' import."""
 
     data: DataDir
-    stages: "pd.DataFrame"            # stage, state (Completed | Cached | Failed | Skipped), seconds
-    concepts: "pd.DataFrame | None"   # None when the run stopped before the stage
-    goals: "pd.DataFrame | None"
-    plan: "pd.DataFrame | None"
     outcome: Outcome | None
     verdict: Mapping[str, bool] | None  # the scenario's judging rule (docs/scenarios.md), when it has `expect`
+    trace: Any = field(repr=False)     # the flow's trace: each stage's result and the versions it used or made
+
+    @cached_property
+    def stages(self) -> "pd.DataFrame":
+        """stage, state (Completed | Cached | Failed | Skipped), seconds."""
+        import pandas as pd
+
+        return pd.DataFrame([{"stage": r.stage, "state": r.state, "seconds": round(r.seconds, 3)}
+                             for r in self.trace.results], columns=["stage", "state", "seconds"])
+
+    @cached_property
+    def concepts(self) -> "pd.DataFrame | None":
+        """None when the run stopped before the stage (so for goals and plan)."""
+        return self._table("concepts")
+
+    @cached_property
+    def goals(self) -> "pd.DataFrame | None":
+        return self._table("goals")
+
+    @cached_property
+    def plan(self) -> "pd.DataFrame | None":
+        return self._table("plan")
+
+    def _table(self, name: str):
+        # as `knoxel show` reads it: checksum checked, no schema import (DataDir.read)
+        refs = self.trace.refs
+        return self.data.store.peek(refs[name]) if name in refs else None
 
     @property
     def passed(self) -> bool:
@@ -167,26 +195,20 @@ def run(scenario: str | Path, data: str | Path = "data", overrides: Mapping[str,
 
 
 def _result(data: DataDir, trace, expect) -> RunResult:
-    import pandas as pd
-
     from knoxel.report import views
 
-    stages = pd.DataFrame([{"stage": r.stage, "state": r.state, "seconds": round(r.seconds, 3)}
-                           for r in trace.results], columns=["stage", "state", "seconds"])
-    refs = trace.refs
-    store = data.store
-
-    def table(name: str):  # as `knoxel show` reads it: checksum checked, no schema import (DataDir.read)
-        return store.peek(refs[name]) if name in refs else None
-
-    record = table("outcome")
+    refs, store = trace.refs, data.store
+    kept = views.recorded_facts(store, refs)  # as the command line's summary: a warm run reads no table
+    facts = json.loads(kept["facts"]) if kept else None
+    record = store.peek(refs["outcome"]) if "outcome" in refs else None
     verdict = None
     if expect is not None and "concepts" in refs:
         from knoxel.evaluation.judge import judge
 
-        verdict = judge(views.concepts(store, refs["concepts"]).records, record, expect)
-    return RunResult(data=data, stages=stages, concepts=table("concepts"), goals=table("goals"), plan=table("plan"),
-                     outcome=Outcome.of(record) if record is not None else None, verdict=verdict)
+        learned = facts["concepts"] if facts else views.concepts(store, refs["concepts"]).records
+        verdict = judge(learned, record, expect)
+    return RunResult(data=data, outcome=Outcome.of(record) if record is not None else None, verdict=verdict,
+                     trace=trace)
 
 
 @contextlib.contextmanager

@@ -208,10 +208,9 @@ def _print_verdict(spec, trace) -> None:
     if "outcome" not in trace.refs:
         return
     expect = spec.scenario.reproduction.expect
-    runs = spec.store.runs()
-    mine = runs[-1] if runs and runs[-1].get("artifacts") == {k: v.version for k, v in trace.refs.items()} else {}
-    if mine.get("summary"):  # the facts the flow kept in its run record: a warm run reads no table
-        views.summary_of_facts(mine["summary"], expect).print(out)
+    facts = views.recorded_facts(spec.store, trace.refs)
+    if facts:  # the facts the flow kept in its run record: a warm run reads no table
+        views.summary_of_facts(facts, expect).print(out)
     else:
         views.summary(spec.store, trace, expect).print(out)
 

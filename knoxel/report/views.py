@@ -119,6 +119,14 @@ def summary(store: Store, trace, expect=None) -> View:
     return summary_view(learned, result, expect)
 
 
+def recorded_facts(store: Store, refs: dict[str, Any]) -> dict[str, Any] | None:
+    """The facts (learned concepts, plan, outcome) the data dir's latest run record kept, when
+    that run used or made exactly ``refs``' versions: what a warm run shows without reading a table."""
+    runs = store.runs()
+    mine = runs[-1] if runs and runs[-1].get("artifacts") == {k: v.version for k, v in refs.items()} else {}
+    return mine.get("summary")
+
+
 def summary_of_facts(facts: dict[str, Any], expect=None) -> View:
     """The same summary from a run record's facts (``RunSummary.facts()``): no table is read."""
     data = json.loads(facts["facts"])

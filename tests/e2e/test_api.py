@@ -112,3 +112,22 @@ def test_a_script_without_a_main_guard_runs_once(tmp_path, prefect_server):
     records = [json.loads(f.read_text()) for f in (data / "runs").glob("*.json")]
     assert len(records) == 1, records  # one flow run wrote its record
     assert "keyframes" in records[0]["artifacts"]  # and the sealed stage ran in it
+
+
+def test_a_warm_run_reads_no_table_until_one_is_asked_for(notebook_run, prefect_server):
+    """What keeps `knoxel.run` as cheap as the command line (issue 22): a run whose every stage is
+    Cached gives its outcome and verdict without importing pandas, as the command's summary
+    does; the first table asked for is read then, and is the stored one."""
+    import subprocess
+    import sys
+
+    _, data = notebook_run
+    script = (f"import sys, json, knoxel\nr = knoxel.run('experiment1', data={str(data)!r})\n"
+              "before = 'pandas' in sys.modules\nplan = r.plan\n"
+              "print(json.dumps({'before': before, 'after': 'pandas' in sys.modules, 'passed': r.passed,"
+              " 'steps': len(plan), 'states': sorted(set(r.stages['state']))}))\n")
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    got = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert got == {"before": False, "after": True, "passed": True, "states": ["Cached"],
+                   "steps": len(pd.read_parquet(_current(data, "plan")))}, got
