@@ -67,6 +67,9 @@ def _fail(e: BaseException, debug: bool) -> None:
         raise typer.Exit(0)
     if debug:
         raise e
+    signalled = _termination_signal(e)
+    if signalled is not None:
+        raise typer.Exit(128 + signalled)  # the shell's code for it; Prefect's engine said what happened
     msg, code = line_and_code(e)
     err.print(f"knoxel: {msg}", markup=False, highlight=False, soft_wrap=True)
     raise typer.Exit(code)
@@ -83,6 +86,20 @@ def reported(debug: bool = False) -> Iterator[None]:
         raise
     except Exception as e:  # noqa: BLE001 - one line for the user
         _fail(e, debug)
+
+
+def _termination_signal(e: BaseException | None) -> int | None:
+    """The signal of a Prefect ``TerminationSignal`` that ``e`` arose while handling: a SIGTERM
+    that lands while Prefect sets up a task run can surface as that clean-up's own error
+    ("Task run is not set"), which is the signal's ending, not a bug."""
+    exceptions = sys.modules.get("prefect.exceptions")  # no Prefect loaded: no flow ran, no such signal
+    seen: set[int] = set()
+    while exceptions is not None and e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, exceptions.TerminationSignal):
+            return int(e.signal)
+        e = e.__cause__ or e.__context__
+    return None
 
 
 def parse_overrides(sets: Optional[list[str]]) -> dict[str, Any]:

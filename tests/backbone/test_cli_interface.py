@@ -100,3 +100,26 @@ def test_a_sub_commands_bad_input_is_one_line_and_exit_2(tmp_path):
     r = knoxel_cli("gc", "--data", str(tmp_path), "--keep", "0")
     assert r.returncode == 2, r.stdout + r.stderr
     assert r.stderr.strip().splitlines() == ["knoxel: --keep 0: must be at least 1"]
+
+
+def _raised_while_terminating() -> ValueError:
+    """The error a SIGTERM can surface as: Prefect's engine raises its TerminationSignal inside a
+    task run's set-up, and the set-up's clean-up fails in turn (seen in a full `make test`:
+    "knoxel: ValueError: Task run is not set", exit 1)."""
+    from prefect.exceptions import TerminationSignal
+
+    try:
+        try:
+            raise TerminationSignal(signal=15)
+        except TerminationSignal:
+            raise ValueError("Task run is not set")
+    except ValueError as e:
+        return e
+
+
+def test_an_error_raised_while_a_termination_signal_ends_the_run_exits_with_the_shells_code():
+    r = CliRunner().invoke(_app_raising(_raised_while_terminating()), ["fail"])
+    assert (r.exit_code, r.output) == (128 + 15, "")
+    # the same error without the signal behind it is a bug, one line and exit 1
+    r = CliRunner().invoke(_app_raising(ValueError("Task run is not set")), ["fail"])
+    assert (r.exit_code, r.output.strip()) == (1, "knoxel: ValueError: Task run is not set")
