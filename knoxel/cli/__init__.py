@@ -13,6 +13,7 @@ What the commands of ``knoxel.cli.commands`` use (the CLI's public interface): `
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -89,14 +90,17 @@ def reported(debug: bool = False) -> Iterator[None]:
 
 
 def _termination_signal(e: BaseException | None) -> int | None:
-    """The signal of a Prefect ``TerminationSignal`` that ``e`` arose while handling: a SIGTERM
-    that lands while Prefect sets up a task run can surface as that clean-up's own error
-    ("Task run is not set"), which is the signal's ending, not a bug."""
-    exceptions = sys.modules.get("prefect.exceptions")  # no Prefect loaded: no flow ran, no such signal
+    """The signal behind ``e``: a Ctrl-C (``KeyboardInterrupt``) or Prefect's ``TerminationSignal``
+    (SIGTERM) that ``e`` arose while handling. A signal that lands while Prefect sets up a task run
+    surfaces as the engine's crash handler's own error ("Task run is not set": it records the crash
+    on a task run not yet made), which is the signal's ending, not a bug."""
+    exceptions = sys.modules.get("prefect.exceptions")
     seen: set[int] = set()
-    while exceptions is not None and e is not None and id(e) not in seen:
+    while e is not None and id(e) not in seen:
         seen.add(id(e))
-        if isinstance(e, exceptions.TerminationSignal):
+        if isinstance(e, KeyboardInterrupt):
+            return int(signal.SIGINT)
+        if exceptions is not None and isinstance(e, exceptions.TerminationSignal):
             return int(e.signal)
         e = e.__cause__ or e.__context__
     return None

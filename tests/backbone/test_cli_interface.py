@@ -102,24 +102,28 @@ def test_a_sub_commands_bad_input_is_one_line_and_exit_2(tmp_path):
     assert r.stderr.strip().splitlines() == ["knoxel: --keep 0: must be at least 1"]
 
 
-def _raised_while_terminating() -> ValueError:
-    """The error a SIGTERM can surface as: Prefect's engine raises its TerminationSignal inside a
-    task run's set-up, and the set-up's clean-up fails in turn (seen in a full `make test`:
+def _raised_while_handling(signalled: BaseException) -> ValueError:
+    """The error a signal can surface as: it lands inside a Prefect task run's set-up and the
+    engine's crash handler fails in turn (seen in full `make test` runs, for SIGTERM and for SIGINT:
     "knoxel: ValueError: Task run is not set", exit 1)."""
-    from prefect.exceptions import TerminationSignal
-
     try:
         try:
-            raise TerminationSignal(signal=15)
-        except TerminationSignal:
+            raise signalled
+        except BaseException:
             raise ValueError("Task run is not set")
     except ValueError as e:
         return e
 
 
-def test_an_error_raised_while_a_termination_signal_ends_the_run_exits_with_the_shells_code():
-    r = CliRunner().invoke(_app_raising(_raised_while_terminating()), ["fail"])
-    assert (r.exit_code, r.output) == (128 + 15, "")
-    # the same error without the signal behind it is a bug, one line and exit 1
+@pytest.mark.parametrize("signalled, code", [("SIGTERM", 128 + 15), ("SIGINT", 128 + 2)])
+def test_an_error_raised_while_a_signal_ends_the_run_exits_with_the_shells_code(signalled, code):
+    from prefect.exceptions import TerminationSignal
+
+    raised = TerminationSignal(signal=15) if signalled == "SIGTERM" else KeyboardInterrupt()
+    r = CliRunner().invoke(_app_raising(_raised_while_handling(raised)), ["fail"])
+    assert (r.exit_code, r.output) == (code, "")
+
+
+def test_the_same_error_without_a_signal_behind_it_is_a_bug():
     r = CliRunner().invoke(_app_raising(ValueError("Task run is not set")), ["fail"])
     assert (r.exit_code, r.output.strip()) == (1, "knoxel: ValueError: Task run is not set")
