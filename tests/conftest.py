@@ -49,20 +49,79 @@ def pytest_sessionfinish(session):
 def pytest_collection_modifyitems(config, items):
     """How pytest-xdist (``-n 2 --dist loadgroup``, see the Makefile) shares the work out.
 
-    A group runs whole on one worker: each test module is a group of its own, so that its
-    module fixtures (its end-to-end runs) are made once; tests marked
-    ``xdist_group("...")`` join that group, for a session fixture they share (a sweep, a
-    scenario's run in ``scenario_runs``). Groups are handed out in order: first those with a
-    shared run (the largest), then the other slow ones, so that the quick ones fill in beside
-    them at the end.
+    A group runs whole on one worker: a test module whose tests use a module (or class)
+    fixture is a group of its own, so that the fixture (its end-to-end runs) is made once; tests
+    marked ``xdist_group("...")`` join that group, for a session fixture they share (a sweep, a
+    scenario's run in ``scenario_runs``). Every other test goes wherever a worker is free: one
+    module of many quick tests does not hold a worker alone at the end. Groups are handed out in
+    order: first those with a shared run (the largest), then the other slow ones, so that the
+    quick ones fill in beside them at the end.
     """
     shared = {_group(i) for i in items if _group(i)}
+    groups = _fixture_groups(items)
     for item in items:
-        if not _group(item):
-            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+        if item.nodeid in groups:
+            item.add_marker(pytest.mark.xdist_group(groups[item.nodeid]))
     if hasattr(config, "workerinput"):  # both workers sort alike: their collections must agree
         slow = {_group(i) for i in items if i.get_closest_marker("slow")}
-        items.sort(key=lambda i: (_group(i) not in slow, _group(i) not in shared))  # stable within a group
+
+        def late(i) -> tuple[bool, bool]:
+            g = _group(i)
+            return (g not in slow if g else not i.get_closest_marker("slow"), g not in shared)
+
+        items.sort(key=late)  # stable within a group
+
+
+def _module(item) -> str:
+    return item.nodeid.split("::")[0]
+
+
+def _shared_fixtures(item) -> set[str] | None:
+    """The fixtures ``item`` shares with other tests and must run beside: None for a module (or
+    class) fixture (its module is its group); else the session fixtures of test folders (a
+    recorded demonstration, a planning task), not those of this file (the worker's Prefect
+    server; ``scenario_runs`` is grouped by the markers of its users)."""
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return None  # not a plain test function: keep its module together
+    shared = set()
+    for defs in info.name2fixturedefs.values():
+        if not defs:
+            continue
+        d = defs[-1]
+        if d.scope in ("module", "class", "package"):
+            return None
+        where = getattr(d.func, "__module__", "") or ""
+        if d.scope == "session" and where.startswith("tests.") and where != __name__:
+            shared.add(f"{where}.{d.argname}")
+    return shared
+
+
+def _fixture_groups(items) -> dict[str, str]:
+    """Per test without a group marker, its group (absent: none, it goes wherever a worker is
+    free): its module's, or one per set of tests linked by the session fixtures they share."""
+    parent: dict[str, str] = {}
+
+    def root(x: str) -> str:
+        while parent.setdefault(x, x) != x:
+            x = parent[x]
+        return x
+
+    groups, linked = {}, {}
+    for item in items:
+        if _group(item):
+            continue
+        shared = _shared_fixtures(item)
+        if shared is None:
+            groups[item.nodeid] = _module(item)
+        elif shared:
+            first, *rest = sorted(shared)
+            for other in rest:
+                parent[root(other)] = root(first)
+            linked[item.nodeid] = first
+    for nodeid, fixture in linked.items():
+        groups[nodeid] = "fixtures:" + root(fixture)
+    return groups
 
 
 def _group(item) -> str:

@@ -28,7 +28,7 @@ from knoxel.store import Store
 from knoxel.tasks import ORDER, STAGES, RunSpec
 from knoxel.tasks._stage import Stage, execute_stage
 from tests.guarantees import sealed_probes as probes
-from tests.support import SCENARIOS, knoxel_cli
+from tests.support import SCENARIOS
 
 LEARNING = ("keyframes", "knoxels", "projections", "clusters", "concepts")
 FORBIDDEN = ("knoxel.sim", "knoxel.scenario", "knoxel.store", "knoxel.planning", "knoxel.execution")
@@ -112,11 +112,17 @@ def test_the_learning_code_imports_nothing_of_the_truth_in_a_fresh_interpreter()
 
 # ------------------------------------------------------------------ the real stages in the real child
 @pytest.fixture(scope="module")
-def camera_data(tmp_path_factory, prefect_server) -> Path:
-    """experiment1's demonstrations recorded and seen by the camera (a real run up to camera)."""
+def camera_data(tmp_path_factory) -> Path:
+    """experiment1's demonstrations recorded and seen by the camera: the pipeline's own stages
+    simulate and camera, run in this process on a real store (without a flow: the learning stages
+    that follow are what is under test, and they run as a flow run runs them)."""
     data = tmp_path_factory.mktemp("sealed") / "data"
-    proc = knoxel_cli("run", SCENARIO, "--data", data, "--until", "camera")
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    spec = RunSpec(scenario_path=str(SCENARIO), data_dir=str(data))
+    refs = {}
+    for name in ("simulate", "camera"):
+        outputs, ran = execute_stage(STAGES[name], spec, {i: refs[i] for i in STAGES[name].inputs})
+        assert ran
+        refs.update(outputs)
     return data
 
 
