@@ -38,7 +38,7 @@ from prefect import flow, task
 from prefect.cache_policies import NO_CACHE
 
 from knoxel.evaluation import sweep as helpers
-from knoxel.errors import InputError
+from knoxel.evaluation.sweep import plan_runs
 from knoxel.store import ArtifactRef, Store
 from knoxel.tasks import RunSpec
 
@@ -47,37 +47,6 @@ from knoxel.tasks import RunSpec
 os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
 
 LOCAL_CLUSTER = {"n_workers": 2, "threads_per_worker": 1, "processes": True}
-
-
-def plan_runs(scenarios: list[str], seeds: list[int], data_dir: str,
-              overrides: dict[str, Any] | None = None) -> list[tuple[str, RunSpec]]:
-    """(scenario name, spec) of every run, scenario-major; bad input raises InputError/ScenarioError.
-
-    Checked before anything runs or is written: each scenario file, the overrides, that
-    there is at least one scenario and one seed, and that no two scenarios share a name
-    (their runs would share data dirs).
-    """
-    from knoxel.config import load_config
-    from knoxel.scenario import load_scenario
-
-    if not scenarios:
-        raise InputError("sweep: no scenario given")
-    if not seeds:
-        raise InputError("sweep: no seed given")
-    load_config(overrides or {})
-    names: dict[str, str] = {}
-    for path in scenarios:
-        name = load_scenario(path).name
-        if name in names and names[name] != str(path):
-            raise InputError(f"sweep: {path} and {names[name]} are both scenario {name!r}; "
-                             f"their runs would share {Path(data_dir) / name}")
-        names[name] = str(path)
-    root = Path(data_dir).resolve()
-    return [
-        (name, RunSpec(scenario_path=str(Path(path).resolve()), data_dir=str(helpers.run_dir(root, name, seed)),
-                       overrides=dict(overrides or {}), seed=int(seed)))
-        for name, path in names.items() for seed in dict.fromkeys(int(s) for s in seeds)
-    ]
 
 
 def _artifacts(spec: RunSpec, trace, records_before: int | None) -> tuple[dict[str, str], list[dict]]:

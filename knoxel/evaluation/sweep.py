@@ -205,3 +205,35 @@ def below_min_pass(df: pd.DataFrame, min_pass: float) -> str | None:
         return None
     return (f"sweep: {passed}/{runs} runs passed ({100 * passed / max(runs, 1):.0f} %), "
             f"below --min-pass {min_pass:g} ({100 * min_pass:.0f} %)")
+
+
+def plan_runs(scenarios: list[str], seeds: list[int], data_dir: str,
+              overrides: dict[str, Any] | None = None) -> list[tuple[str, RunSpec]]:
+    """(scenario name, spec) of every run, scenario-major; bad input raises InputError/ScenarioError.
+
+    Checked before anything runs or is written: each scenario file, the overrides, that
+    there is at least one scenario and one seed, and that no two scenarios share a name
+    (their runs would share data dirs).
+    """
+    from knoxel.config import load_config
+    from knoxel.scenario import load_scenario
+    from knoxel.tasks import RunSpec
+
+    if not scenarios:
+        raise InputError("sweep: no scenario given")
+    if not seeds:
+        raise InputError("sweep: no seed given")
+    load_config(overrides or {})
+    names: dict[str, str] = {}
+    for path in scenarios:
+        name = load_scenario(path).name
+        if name in names and names[name] != str(path):
+            raise InputError(f"sweep: {path} and {names[name]} are both scenario {name!r}; "
+                             f"their runs would share {Path(data_dir) / name}")
+        names[name] = str(path)
+    root = Path(data_dir).resolve()
+    return [
+        (name, RunSpec(scenario_path=str(Path(path).resolve()), data_dir=str(run_dir(root, name, seed)),
+                       overrides=dict(overrides or {}), seed=int(seed)))
+        for name, path in names.items() for seed in dict.fromkeys(int(s) for s in seeds)
+    ]

@@ -49,8 +49,6 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
     from knoxel.cli import parse_overrides
     from knoxel.errors import InputError
 
-    from knoxel.flows.sweep import plan_runs
-
     helpers.check_runner(runner, address)
     min_pass = helpers.check_min_pass(min_pass)
     if runner == "dask":
@@ -62,7 +60,7 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
     overrides = parse_overrides(sets)
     paths = [str(p.resolve()) for p in expand_scenarios(scenarios)]
     data_dir = str(Path(data).resolve())
-    plan_runs(paths, seed_list, data_dir, overrides)
+    helpers.plan_runs(paths, seed_list, data_dir, overrides)
     return {"scenarios": paths, "seeds": seed_list, "data_dir": data_dir, "runner": runner, "address": address,
             "overrides": overrides, "min_pass": min_pass}
 
