@@ -268,7 +268,9 @@ def _unknown_key_with_a_line_break() -> tuple[dict, list[str]]:
     return d, ["experiment1", "insert ('vision',)['sigma\\nx']"]
 
 
+# the property and the check that it ran share _CLI_SEEN: one xdist group, one worker
 @pytest.mark.slow
+@pytest.mark.xdist_group("bad_scenarios_cli")
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                  HealthCheck.too_slow])
 @given(broken_scenarios())
@@ -309,6 +311,7 @@ def _check_cli(data: dict, done: list[str], root: Path) -> bool:
     return True
 
 
+@pytest.mark.xdist_group("bad_scenarios_cli")
 def test_the_cli_property_really_ran_the_cli():
     """Hypothesis must have sent some failing files through the CLI (not only loadable ones)."""
     if not _CLI_SEEN:
