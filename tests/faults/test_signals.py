@@ -10,6 +10,7 @@ import time
 
 import pytest
 
+from knoxel.tasks import STAGES
 from tests.support import SCENARIOS, knoxel_cli, stage_states
 from tests.faults.helpers import check_data_dir, kill, start_cli
 
@@ -19,7 +20,9 @@ SCENARIO = SCENARIOS / "experiment1.yaml"
 STOPS_WITHIN = 20.0  # s from the signal to the end of the process
 
 
-SIMULATE_OUTPUTS = ("true_poses", "objects", "demo_steps")
+# every output the stage declares: a run stopped between publishing two of them shows none (the
+# store's rule), so a signal sent before the last one is published rightly reruns the stage
+SIMULATE_OUTPUTS = STAGES["simulate"].outputs
 
 
 def _stored(data, names=SIMULATE_OUTPUTS) -> bool:
@@ -65,5 +68,5 @@ def test_nothing_half_written_and_the_rerun_resumes(signalled):
     r = s["rerun"]
     assert r.returncode == 0, r.stderr
     states = stage_states(r.stdout)
-    assert states["simulate"] == "Cached", r.stdout  # stored before the signal: not run again
+    assert states["simulate"] == "Cached", r.stdout + r.stderr  # stored before the signal: not run again
     assert states["keyframes"] == "Completed", r.stdout
