@@ -122,8 +122,8 @@ def summary(store: Store, trace, expect=None) -> View:
 def recorded_facts(store: Store, refs: dict[str, Any]) -> dict[str, Any] | None:
     """The facts (learned concepts, plan, outcome) the data dir's latest run record kept, when
     that run used or made exactly ``refs``' versions: what a warm run shows without reading a table."""
-    runs = store.runs()
-    mine = runs[-1] if runs and runs[-1].get("artifacts") == {k: v.version for k, v in refs.items()} else {}
+    last = store.last_run()
+    mine = last if last and last.get("artifacts") == {k: v.version for k, v in refs.items()} else {}
     return mine.get("summary")
 
 

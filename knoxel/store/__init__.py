@@ -478,6 +478,16 @@ class Store:
                 continue
         return out
 
+    def last_run(self) -> dict[str, Any] | None:
+        """The newest readable run record (``runs()[-1]``) without reading the older ones."""
+        d = self.root / RUNS
+        for f in sorted(d.glob("*.json"), reverse=True) if d.is_dir() else ():
+            try:
+                return json.loads(f.read_text())
+            except ValueError:
+                continue
+        return None
+
     def current(self, name: str, version: str | None = None) -> ArtifactRef:
         """A pinned version, else the one the most recent run used, else the latest."""
         if version is None:

@@ -124,3 +124,12 @@ def test_concurrent_writers_get_distinct_versions(tmp_path):
     assert len(vs) == 30
     seen = {(store.load(ArtifactRef(name="frames", version=v))["object_id"].iloc[0]) for v in vs}
     assert seen == {"p", "q"}
+
+
+def test_the_last_run_is_the_newest_readable_record(tmp_path):
+    store = Store(tmp_path)
+    assert store.last_run() is None
+    for k in range(3):
+        store.record_run({"k": k})
+    (tmp_path / "runs" / "9999-unreadable.json").write_text("{not json")  # sorts last, is skipped
+    assert store.last_run() == store.runs()[-1] == {"k": 2}
