@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 
 import pandas as pd
 import pytest
@@ -131,5 +132,6 @@ def test_the_last_run_is_the_newest_readable_record(tmp_path):
     assert store.last_run() is None
     for k in range(3):
         store.record_run({"k": k})
+        time.sleep(0.002)  # records are named by the millisecond: one each, so "newest" is defined
     (tmp_path / "runs" / "9999-unreadable.json").write_text("{not json")  # sorts last, is skipped
     assert store.last_run() == store.runs()[-1] == {"k": 2}
