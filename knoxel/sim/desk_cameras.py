@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from knoxel.sim._quiet import pybullet as p
-from knoxel.sim.vision import Images, View, colours, matrix, measure
+from knoxel.sim.vision import Images, View, colours, known_objects, measure
 from knoxel.sim.vision_params import VisionParams
 from knoxel.sim.world import World
 
@@ -44,6 +44,8 @@ class DeskCameras:
         self.params = params or VisionParams()
         self.views = {d: world.desk_view(d, self.params.width, self.params.height) for d in world.desks}
         self.known = known_table(world)
+        self._objects = known_objects(self.known)
+        self._markers = {o.marker for o in self._objects}
         self._cache: dict[str, tuple[tuple, Images]] = {}
         self.renders = 0
         self.render_seconds = 0.0
@@ -62,37 +64,38 @@ class DeskCameras:
         # STATE_RESOLUTION (0.1 mm at ~1 m from the camera: a fortieth of a pixel) re-renders nothing
         return (body, *np.round(np.array([*pos, *orn, *joints]) / STATE_RESOLUTION).astype(np.int64).tolist())
 
-    def _rects(self, body: int, view: View) -> list[np.ndarray]:
-        """Image rectangles (NDC x0, y0, x1, y1) of the body's links' bounding boxes that reach into the image."""
+    def _boxes(self, body: int) -> np.ndarray:
+        """(k, 8, 4) homogeneous corners of the world bounding boxes of the body's links."""
         cid = self.world.client
-        n = p.getNumJoints(body, physicsClientId=cid)
-        out = []
-        for link in range(-1, n):
-            lo, hi = (np.array(v) for v in p.getAABB(body, link, physicsClientId=cid))
-            corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-            clip = corners @ (view.proj @ view.view).T
-            if (clip[:, 3] <= 1e-6).any():
-                out.append(np.array([-np.inf, -np.inf, np.inf, np.inf]))  # behind the camera: be safe
-                continue
-            ndc = clip[:, :2] / clip[:, 3:4]
-            r = np.concatenate([ndc.min(axis=0), ndc.max(axis=0)])
-            if (r[2:] >= -1).all() and (r[:2] <= 1).all():
-                out.append(r)
-        return out
+        boxes = np.array([p.getAABB(body, link, physicsClientId=cid)
+                          for link in range(-1, p.getNumJoints(body, physicsClientId=cid))])  # (k, 2, 3)
+        pick = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])  # (8, 3): lo or hi per axis
+        corners = boxes[:, pick, [0, 1, 2]]  # (k, 8, 3)
+        return np.concatenate([corners, np.ones((*corners.shape[:2], 1))], axis=2)
 
-    def _key(self, view: View, states: dict[int, tuple]) -> tuple:
+    @staticmethod
+    def _rects(corners: np.ndarray, view: View) -> np.ndarray:
+        """Image rectangles (NDC x0, y0, x1, y1) of the boxes (``_boxes``) that reach into the image."""
+        clip = corners @ (view.proj @ view.view).T  # (k, 8, 4)
+        behind = (clip[:, :, 3] <= 1e-6).any(axis=1)
+        ndc = clip[:, :, :2] / np.where(behind[:, None, None], 1.0, clip[:, :, 3:4])
+        r = np.concatenate([ndc.min(axis=1), ndc.max(axis=1)], axis=1)
+        r[behind] = [-np.inf, -np.inf, np.inf, np.inf]  # behind the camera: be safe
+        return r[behind | ((r[:, 2:] >= -1).all(axis=1) & (r[:, :2] <= 1).all(axis=1))]
+
+    def _key(self, view: View, states: dict[int, tuple], boxes: dict[int, np.ndarray]) -> tuple:
         """What the measured pixels of this view depend on: the objects in it, and any other body
         (the robot) only while one of its links overlaps an object in the image: elsewhere it
         covers no object's pixel (the renderer casts no shadows)."""
-        objects = set(self.known["marker"])
-        rects = {b: self._rects(b, view) for b in self._bodies}
-        seen = [r for b in self._bodies if b in objects for r in rects[b]]
+        rects = {b: self._rects(boxes[b], view) for b in self._bodies}
+        seen = np.concatenate([rects[b] for b in self._bodies if b in self._markers] or [np.zeros((0, 4))])
 
-        def overlaps(r) -> bool:
-            return any(r[0] <= o[2] and o[0] <= r[2] and r[1] <= o[3] and o[1] <= r[3] for o in seen)
+        def overlaps(r: np.ndarray) -> bool:
+            return bool(((r[:, None, 0] <= seen[None, :, 2]) & (seen[None, :, 0] <= r[:, None, 2])
+                         & (r[:, None, 1] <= seen[None, :, 3]) & (seen[None, :, 1] <= r[:, None, 3])).any())
 
         return tuple(states[b] for b in self._bodies
-                     if rects[b] and (b in objects or any(overlaps(r) for r in rects[b])))
+                     if len(rects[b]) and (b in self._markers or overlaps(rects[b])))
 
     def _render(self, view: View) -> Images:
         t0 = time.perf_counter()
@@ -109,9 +112,10 @@ class DeskCameras:
         if self.world.robot is not None:
             self.world.robot.sync()  # the camera sees the robot where it is
         states = {b: self._state(b) for b in self._bodies} if self.params.cache else {}
+        boxes = {b: self._boxes(b) for b in self._bodies} if self.params.cache else {}
         out = []
         for desk, view in self.views.items():
-            key = self._key(view, states) if self.params.cache else None
+            key = self._key(view, states, boxes) if self.params.cache else None
             cached = self._cache.get(desk)
             if cached is not None and key is not None and cached[0] == key:
                 images = cached[1]
@@ -125,8 +129,8 @@ class DeskCameras:
 
     def frame(self, rng: np.random.Generator) -> pd.DataFrame:
         """The objects perceived now (``knoxel.sim.vision.DETECTION_COLUMNS``)."""
-        return measure(self.shots(), self.known, self.params, rng)
+        return measure(self.shots(), self._objects, self.params, rng)
 
     def colours(self) -> dict[str, tuple[float, float, float]]:
         """Colours of the objects visible now, from their own pixels (unseen ones are absent)."""
-        return colours(self.shots(), self.known, self.params.min_colour_pixels)
+        return colours(self.shots(), self._objects, self.params.min_colour_pixels)

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 import pandas as pd
@@ -42,6 +42,29 @@ from scipy.spatial import ConvexHull, QhullError
 from knoxel.sim.vision_params import VisionParams
 
 DETECTION_COLUMNS = ["object_id", "x", "y", "z", "visible", "pixels"]
+
+
+class KnownObject(NamedTuple):
+    """One row of the known-objects table (``knoxel.sim.desk_cameras.known_table``)."""
+
+    object_id: str
+    marker: int
+    shape: str
+    instance_of: str
+    size_x: float
+    size_y: float
+    size_z: float
+
+
+KnownTable = pd.DataFrame | tuple[KnownObject, ...]
+
+
+def known_objects(known: KnownTable) -> tuple[KnownObject, ...]:
+    """The known-objects table as records (a camera converts it once: pandas rows cost ~2 ms a frame)."""
+    if isinstance(known, tuple):
+        return known
+    return tuple(KnownObject(str(r.object_id), int(r.marker), str(r.shape), str(r.instance_of), float(r.size_x),
+                             float(r.size_y), float(r.size_z)) for r in known.itertuples(index=False))
 
 
 @dataclass(frozen=True)
@@ -116,13 +139,16 @@ def up_facing(world: np.ndarray, rows: np.ndarray, cols: np.ndarray, step: int, 
     kept, so a pixel at a face's edge takes its normal from the face and not from what lies beyond."""
     h, w = world.shape[:2]
     here = world[rows, cols]
+    along = [world[rows, np.clip(cols + dc, 0, w - 1)] - here for dc in (step, -step)]
+    down = [world[np.clip(rows + dr, 0, h - 1), cols] - here for dr in (step, -step)]
     best = np.zeros(len(rows))
-    for dc in (step, -step):
-        a = world[rows, np.clip(cols + dc, 0, w - 1)] - here
-        for dr in (step, -step):
-            b = world[np.clip(rows + dr, 0, h - 1), cols] - here
-            n = np.cross(a, b)
-            best = np.maximum(best, np.abs(n[:, 2]) / (np.linalg.norm(n, axis=1) + 1e-12))
+    for a in along:
+        for b in down:
+            # a x b, written out (np.cross's generality cost as much as the rest of this function)
+            nx = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+            ny = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+            nz = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+            best = np.maximum(best, np.abs(nz) / (np.sqrt(nx * nx + ny * ny + nz * nz) + 1e-12))
     return best >= min_up
 
 
@@ -144,31 +170,36 @@ def object_pixels(seg: np.ndarray, markers: np.ndarray) -> tuple[np.ndarray, np.
     return which[order], rows[order], cols[order]
 
 
-def _hull_centroid(xy: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """Area centroid and area of the convex hull of 2-D points (None: fewer than a triangle)."""
+def _hull(xy: np.ndarray) -> np.ndarray | None:
+    """Vertices (k, 2) of the convex hull of 2-D points, counter-clockwise (None: fewer than a triangle)."""
     if len(xy) < 3:
         return None
     try:
-        hull = ConvexHull(xy)
+        return xy[ConvexHull(xy).vertices]
     except QhullError:
         return None
-    v = xy[hull.vertices]
-    a, b = v, np.roll(v, -1, axis=0)
-    cross = a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]
+
+
+def _polygon_centroid(v: np.ndarray | None) -> tuple[np.ndarray, float] | None:
+    """Area centroid and area of a convex polygon given counter-clockwise (None: no area)."""
+    if v is None:
+        return None
+    b = np.concatenate([v[1:], v[:1]])
+    cross = v[:, 0] * b[:, 1] - b[:, 0] * v[:, 1]
     area = cross.sum() / 2
     if area <= 0:
         return None
-    c = ((a + b) * cross[:, None]).sum(axis=0) / (6 * area)
-    return c, float(area)
+    return ((v + b) * cross[:, None]).sum(axis=0) / (6 * area), float(area)
 
 
-def _min_area_axes(xy: np.ndarray) -> np.ndarray:
-    """Unit axes (2, 2) of the minimum-area rectangle around the points (an edge of their hull is one side)."""
-    try:
-        v = xy[ConvexHull(xy).vertices]
-    except QhullError:
-        return np.eye(2)
-    edges = np.roll(v, -1, axis=0) - v
+def _hull_centroid(xy: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Area centroid and area of the convex hull of 2-D points (None: fewer than a triangle)."""
+    return _polygon_centroid(_hull(xy))
+
+
+def _min_area_axes(v: np.ndarray) -> np.ndarray:
+    """Unit axes (2, 2) of the minimum-area rectangle around a convex polygon ``v`` (an edge of it is one side)."""
+    edges = np.concatenate([v[1:], v[:1]]) - v
     angles = np.unique(np.round(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2), 4))
     u = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (k, 2): one side's direction per candidate
     along, across = v @ u.T, v @ np.stack([-u[:, 1], u[:, 0]], axis=1).T
@@ -176,83 +207,97 @@ def _min_area_axes(xy: np.ndarray) -> np.ndarray:
     return np.array([best, [-best[1], best[0]]])
 
 
-def _edge(proj: np.ndarray, hidden: np.ndarray, tol: float) -> tuple[float, bool]:
-    """The outermost value of ``proj`` and whether that is the outline's edge: some of the points
-    there (within ``tol``) border no occluder."""
-    e = float(proj.max())
+def _edges(proj: np.ndarray, hidden: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per column of ``proj`` (n, k): the outermost value and whether that is the outline's edge: some
+    of the points there (within ``tol``) border no occluder."""
+    e = proj.max(axis=0)
     at = proj >= e - tol
-    return e, bool((~hidden[at]).any())
+    return e, (at & ~hidden[:, None]).any(axis=0)
 
 
-def _fit_box(xy: np.ndarray, hidden: np.ndarray, half: tuple[float, float], tol: float) -> np.ndarray:
-    """Centre of a box of known half extents from its visible points: per axis, the midpoint of the two
-    edges where both are seen (or neither), else the seen edge less the half extent."""
-    axes = _min_area_axes(xy)
-    spans = [np.ptp(xy @ a) for a in axes]
+def _fit_box(xy: np.ndarray, hull: np.ndarray, hidden: np.ndarray, half: tuple[float, float],
+             tol: float) -> np.ndarray:
+    """Centre of a box of known half extents from its visible points (``hull``: theirs): per axis, the
+    midpoint of the two edges where both are seen (or neither), else the seen edge less the half extent."""
+    axes = _min_area_axes(hull)
+    spans = np.ptp(hull @ axes.T, axis=0)
     # which known side lies along which axis: the assignment closer to the visible spans
     if abs(spans[0] - 2 * half[1]) + abs(spans[1] - 2 * half[0]) < abs(spans[0] - 2 * half[0]) + abs(spans[1] - 2 * half[1]):
         half = (half[1], half[0])
+    proj = xy @ axes.T
+    hi, hi_ok = _edges(proj, hidden, tol)
+    lo, lo_ok = _edges(-proj, hidden, tol)
+    lo = -lo
     centre = np.zeros(2)
-    for a, h in zip(axes, half):
-        proj = xy @ a
-        hi, hi_ok = _edge(proj, hidden, tol)
-        lo, lo_ok = _edge(-proj, hidden, tol)
-        lo = -lo
-        c = (hi + lo) / 2 if hi_ok == lo_ok else (hi - h if hi_ok else lo + h)
-        centre += c * a
+    for k, h in enumerate(half):
+        c = (hi[k] + lo[k]) / 2 if hi_ok[k] == lo_ok[k] else (hi[k] - h if hi_ok[k] else lo[k] + h)
+        centre += c * axes[k]
     return centre
+
+
+_DIRECTIONS = np.stack([np.cos(np.arange(16) * (np.pi / 8)), np.sin(np.arange(16) * (np.pi / 8))], axis=1)
 
 
 def _fit_circle(xy: np.ndarray, hidden: np.ndarray, radius: float, tol: float) -> np.ndarray | None:
     """Centre of a circle of known radius: least squares over the directions whose outermost visible
     points are its edge (d . c = edge - r); None when those do not fix both coordinates."""
-    rows, rhs = [], []
-    for t in np.arange(16) * (np.pi / 8):
-        d = np.array([math.cos(t), math.sin(t)])
-        e, ok = _edge(xy @ d, hidden, tol)
-        if ok:
-            rows.append(d)
-            rhs.append(e - radius)
-    if len(rows) < 2:
+    e, ok = _edges(xy @ _DIRECTIONS.T, hidden, tol)
+    if ok.sum() < 2:
         return None
-    a = np.array(rows)
+    a = _DIRECTIONS[ok]
     if np.linalg.matrix_rank(a, tol=0.3) < 2:
         return None
-    return np.linalg.lstsq(a, np.array(rhs), rcond=None)[0]
+    return np.linalg.lstsq(a, e[ok] - radius, rcond=None)[0]
 
 
-def _top_face(points: np.ndarray, hidden: np.ndarray, up: np.ndarray, obj, params: VisionParams) -> dict | None:
+def _quantile(z: np.ndarray, q: float) -> float:
+    """``np.quantile(z, q)`` (linear) by a partial sort: the whole sort cost more than the rest of a fit."""
+    pos = q * (len(z) - 1)
+    lo = int(math.floor(pos))
+    hi = min(lo + 1, len(z) - 1)
+    part = np.partition(z, [lo, hi])
+    a, b, t = part[lo], part[hi], pos - lo
+    # numpy's own interpolation, to the last bit
+    return float(b - (b - a) * (1 - t) if t >= 0.5 else a + (b - a) * t)
+
+
+def _top_face(points: np.ndarray, hidden: np.ndarray, up: np.ndarray, obj: KnownObject,
+              params: VisionParams) -> dict | None:
     """Centre and visible fraction of one object's top face from its world points (``hidden``: per
     point, whether it borders an occluder; ``up``: whether its surface faces up)."""
     z = points[:, 2]
-    top_z = np.quantile(z, 0.98)
+    top_z = _quantile(z, 0.98)
     on_top = z >= top_z - (params.top_band + 3 * params.depth_noise)
     face, face_hidden = points[on_top], hidden[on_top]
+    xy = face[:, :2]
     # the visible part of the top: the upward-facing points of the band (the upper edges of the side
     # faces are in the band too; a tower's lower block shows nothing else)
-    seen = _hull_centroid(face[up[on_top], :2])
-    found = _hull_centroid(face[:, :2])
+    seen = _hull_centroid(xy[up[on_top]])
+    hull = _hull(xy)
+    found = _polygon_centroid(hull)
     if found is None or seen is None:
         return None
     centre, area = found[0], seen[1]
-    xy = face[:, :2]
     if obj.shape in ("cube", "pallet"):
-        centre = _fit_box(xy, face_hidden, (obj.size_x / 2, obj.size_y / 2), params.edge_tolerance)
+        centre = _fit_box(xy, hull, face_hidden, (obj.size_x / 2, obj.size_y / 2), params.edge_tolerance)
     elif obj.shape == "cylinder":
         fitted = _fit_circle(xy, face_hidden, obj.size_x / 2, params.edge_tolerance)
         centre = centre if fitted is None else fitted
     visible = area / top_area(obj.shape, obj.size_x, obj.size_y)
-    return dict(x=float(centre[0]), y=float(centre[1]), z=float(np.median(face[:, 2]) - obj.size_z / 2),
-                visible=float(min(visible, 1.0)), pixels=int(len(points)))
+    return dict(object_id=obj.object_id, x=float(centre[0]), y=float(centre[1]),
+                z=float(np.median(face[:, 2]) - obj.size_z / 2), visible=float(min(visible, 1.0)),
+                pixels=int(len(points)))
 
 
-def measure_view(images: Images, view: View, known: pd.DataFrame, params: VisionParams,
-                 rng: np.random.Generator) -> pd.DataFrame:
-    """Every known object seen in one view: centre, visible fraction and pixel count (perceived or not)."""
-    markers = known["marker"].to_numpy()
+def view_detections(images: Images, view: View, known: KnownTable, params: VisionParams,
+                    rng: np.random.Generator) -> list[dict]:
+    """Every known object seen in one view: centre, visible fraction and pixel count (perceived or not),
+    as ``DETECTION_COLUMNS`` records."""
+    objects = known_objects(known)
+    markers = np.array([o.marker for o in objects], dtype=np.int64)
     which, rows, cols = object_pixels(images.seg, markers)
     if len(rows) < 3:
-        return pd.DataFrame(columns=DETECTION_COLUMNS)
+        return []
     # only the window around the objects' pixels is back-projected (normals and occluders look a few pixels out)
     h, w = images.depth.shape
     pad = max(params.normal_step, params.occluder_reach)
@@ -268,40 +313,44 @@ def measure_view(images: Images, view: View, known: pd.DataFrame, params: Vision
     up = up_facing(world, lr, lc, params.normal_step, params.min_up)
     hidden = near_occluder(eye, lr, lc, params.occluder_margin, params.occluder_reach)
     lows, highs = np.searchsorted(which, markers), np.searchsorted(which, markers, "right")
-    found_rows = []
-    for obj, lo, hi in zip(known.itertuples(index=False), lows, highs):
-        if hi - lo < 3:
-            continue
-        found = _top_face(points[lo:hi], hidden[lo:hi], up[lo:hi], obj, params)
-        if found is not None:
-            found_rows.append(dict(object_id=obj.object_id, **found))
-    return pd.DataFrame(found_rows, columns=DETECTION_COLUMNS)
+    found = (_top_face(points[lo:hi], hidden[lo:hi], up[lo:hi], obj, params)
+             for obj, lo, hi in zip(objects, lows, highs) if hi - lo >= 3)
+    return [f for f in found if f is not None]
 
 
-def measure(shots: Sequence[tuple[View, Images]], known: pd.DataFrame, params: VisionParams,
+def measure_view(images: Images, view: View, known: KnownTable, params: VisionParams,
+                 rng: np.random.Generator) -> pd.DataFrame:
+    """``view_detections`` as a table (``DETECTION_COLUMNS``)."""
+    return pd.DataFrame(view_detections(images, view, known, params, rng), columns=DETECTION_COLUMNS)
+
+
+def measure(shots: Sequence[tuple[View, Images]], known: KnownTable, params: VisionParams,
             rng: np.random.Generator) -> pd.DataFrame:
     """The frame the desk cameras give: one row per perceived object (``DETECTION_COLUMNS``).
 
     ``known``: object_id, marker (its value in the mask), shape, size_x, size_y, size_z. An
     object is perceived when some view shows at least ``min_visible`` of its top face; its
-    position is the one of the view that shows most of it."""
-    seen = [measure_view(images, view, known, params, rng) for view, images in shots]
-    seen = [s for s in seen if len(s)]
-    if not seen:
-        return pd.DataFrame(columns=DETECTION_COLUMNS)
-    all_views = pd.concat(seen, ignore_index=True)
-    best = all_views.sort_values(["visible", "pixels"], ascending=False).drop_duplicates("object_id")
-    best = best[best["visible"] >= params.min_visible]
-    return best.sort_values("object_id").reset_index(drop=True)
+    position is the one of the view that shows most of it (the most pixels, then the first view,
+    breaking ties)."""
+    objects = known_objects(known)
+    best: dict[str, dict] = {}
+    for view, images in shots:
+        for d in view_detections(images, view, objects, params, rng):
+            b = best.get(d["object_id"])
+            if b is None or (d["visible"], d["pixels"]) > (b["visible"], b["pixels"]):
+                best[d["object_id"]] = d
+    rows = sorted((d for d in best.values() if d["visible"] >= params.min_visible), key=lambda d: d["object_id"])
+    return pd.DataFrame(rows, columns=DETECTION_COLUMNS)
 
 
-def colours(shots: Sequence[tuple[View, Images]], known: pd.DataFrame, min_pixels: int) -> dict[str, tuple[float, float, float]]:
+def colours(shots: Sequence[tuple[View, Images]], known: KnownTable, min_pixels: int) -> dict[str, tuple[float, float, float]]:
     """Each object's colour from its own visible pixels: median RGB in the view with most of them
     (the mean below ``min_pixels``). An object seen in no view has none (absent from the result)."""
+    objects = known_objects(known)
     best: dict[str, tuple[int, tuple[float, float, float]]] = {}
     for _, images in shots:
         seg = np.where(images.seg >= 0, images.seg & ((1 << 24) - 1), -1)
-        for obj in known.itertuples(index=False):
+        for obj in objects:
             mask = seg == obj.marker
             n = int(mask.sum())
             if n == 0 or (obj.object_id in best and best[obj.object_id][0] >= n):

@@ -434,10 +434,11 @@ class World:
     def set_body_states(self, states: pd.DataFrame) -> None:
         """Put every named body in a recorded state (``body_states`` rows) without stepping the physics."""
         cid, bodies = self.client, self.movable_bodies()
-        for r in states.itertuples(index=False):
-            body = bodies[r.body]
-            p.resetBasePositionAndOrientation(body, [r.x, r.y, r.z], [r.qx, r.qy, r.qz, r.qw], physicsClientId=cid)
-            for j, q in enumerate(r.joints):
+        poses = states[["x", "y", "z", "qx", "qy", "qz", "qw"]].to_numpy(float).tolist()
+        for name, pose, joints in zip(states["body"].tolist(), poses, states["joints"].tolist()):
+            body = bodies[name]
+            p.resetBasePositionAndOrientation(body, pose[:3], pose[3:], physicsClientId=cid)
+            for j, q in enumerate(joints):
                 p.resetJointState(body, j, float(q), physicsClientId=cid)
 
     # ------------------------------------------------------------------ geometry
