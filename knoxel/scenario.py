@@ -50,8 +50,11 @@ class _Strict(BaseModel):
 
 
 class Vision(_Strict):
-    fps: float = Field(30.0, gt=0, le=1000, description="camera frame rate (Hz)")
-    sigma: float = Field(0.0033, ge=0, le=0.1, description="position noise std dev per axis (m), eq. (2)")
+    fps: float = Field(30.0, gt=0, le=1000, description="rate the demonstrations are recorded at, and the paper's "
+                       "camera's frame rate (Hz); the measured camera renders every few of those frames "
+                       "(parameter vision.fps)")
+    sigma: float = Field(0.0033, ge=0, le=0.1, description="position noise std dev per axis (m) of the paper's camera, "
+                         "eq. (2) (parameter vision.model=eq2); the measured camera's noise is its depth noise")
     # An extension of the contract (optional): frames the camera loses, at random.
     drop_rate: float = Field(0.0, ge=0, lt=1, description="fraction of camera frames lost at random")
 

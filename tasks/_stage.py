@@ -33,7 +33,7 @@ from pydantic import BaseModel, ConfigDict
 from knoxel.config import Config, load_config
 from knoxel.config_view import ConfigView, SectionView, UndeclaredParameter  # noqa: F401  (re-exported)
 from knoxel.errors import InputError
-from knoxel.scenario import Scenario, load_scenario
+from knoxel.scenario import Scenario, load_scenario, scenario_fingerprint
 from knoxel.store import ArtifactRef, Store
 from knoxel.tasks._blind import BlindContext, Known, blind_loader
 from knoxel.tasks._code import code_version
@@ -64,6 +64,14 @@ class RunSpec(BaseModel):
     def known(self) -> Known:
         """What a blind stage may know of this run (``tasks._blind``)."""
         return Known.of(self.scenario, self.config)
+
+
+def scenario_vision(spec: RunSpec) -> dict:
+    """The scenario's ``vision`` values the configured camera reads: the measured camera has no use
+    for ``sigma`` (eq. 2's noise), so a new sigma reruns nothing of it."""
+    v = scenario_fingerprint(spec.scenario)["vision"]
+    return v if spec.config.vision.model == "eq2" else {k: x for k, x in v.items() if k != "sigma"}
+
 
 
 @dataclass

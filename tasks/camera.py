@@ -6,16 +6,18 @@ the scenario's sigma (the paper's eq. 2).
 """
 
 from knoxel.scenario import scenario_fingerprint
-from knoxel.tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext, scenario_vision
 
 
 def params(spec: RunSpec) -> dict:
     s = scenario_fingerprint(spec.scenario)
-    v = spec.scenario.vision
+    v = scenario_vision(spec)
     # the camera's parameters and the simulator's (it rebuilds the world to render it) are declared
     # in ``config``; the scene it films is the scenario's
-    out = {"sigma": v.sigma, "drop_rate": v.drop_rate, "seed": spec.scenario.seed}
-    if spec.config.vision.model == "rendered":
+    out = {"drop_rate": v["drop_rate"], "seed": spec.scenario.seed}
+    if spec.config.vision.model == "eq2":
+        out["sigma"] = v["sigma"]
+    else:
         out.update(desks=s["desks"], demonstrations=s["demonstrations"])
     return out
 

@@ -6,14 +6,14 @@ effect did not happen it re-perceives and replans (the same planning code as sta
 
 from knoxel.scenario import scenario_fingerprint
 from knoxel.tasks import problem as problem_stage
-from knoxel.tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext, scenario_vision
 
 
 def params(spec: RunSpec) -> dict:
     s = scenario_fingerprint(spec.scenario)
     reproduction = {k: v for k, v in s["reproduction"].items() if k != "expect"}
     return {
-        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "scenario_vision": s["vision"],
+        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "scenario_vision": scenario_vision(spec),
         **problem_stage.params(spec.known()),
     }
 
@@ -37,7 +37,7 @@ def run(ctx: StageContext) -> dict:
         world.start_state_log(p["scenario_vision"]["fps"])  # for knoxel view: at the camera's frame rate
         # the executor gets the robot's body only; the exact final scene is taken here, for evaluation
         result = execute_plan(Body(world, world.robot, ctx.config.vision), ctx.load("plan"), replan, ctx.config.execution,
-                              sigma=p["scenario_vision"]["sigma"], seed=derive_seed(p["seed"], "execute"), fps=p["scenario_vision"]["fps"])
+                              sigma=p["scenario_vision"].get("sigma", 0.0), seed=derive_seed(p["seed"], "execute"), fps=p["scenario_vision"]["fps"])
         states = world.stop_state_log()
         final_truth = true_scene(world)
         after = scene_png(world)

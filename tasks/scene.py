@@ -1,14 +1,14 @@
 """Stage `scene`: the learning robot's first look at the new situation (reproduction)."""
 
 from knoxel.scenario import scenario_fingerprint
-from knoxel.tasks._stage import RunSpec, Stage, StageContext
+from knoxel.tasks._stage import RunSpec, Stage, StageContext, scenario_vision
 
 
 def params(spec: RunSpec) -> dict:
     s = scenario_fingerprint(spec.scenario)
     reproduction = {k: v for k, v in s["reproduction"].items() if k != "expect"}
     return {
-        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "scenario_vision": s["vision"],
+        "desks": s["desks"], "reproduction": reproduction, "seed": s["seed"], "scenario_vision": scenario_vision(spec),
     }
 
 
@@ -21,7 +21,7 @@ def run(ctx: StageContext) -> dict:
     world = build_reproduction(ctx.scenario, ctx.config.sim)
     try:
         body = Body(world, world.robot, ctx.config.vision)
-        scene = body.look(p["scenario_vision"]["sigma"], derive_seed(p["seed"], "scene"), ctx.config.execution.n_frames,
+        scene = body.look(p["scenario_vision"].get("sigma", 0.0), derive_seed(p["seed"], "scene"), ctx.config.execution.n_frames,
                           p["scenario_vision"]["fps"])
     finally:
         world.close()

@@ -14,17 +14,13 @@ class VisionParams(BaseModel):
     TinyRenderer at each desk camera (``World.desk_camera``) and measured
     (``knoxel.sim.vision.measure``). ``model="eq2"``: the paper's eq. (2), the simulator's true
     centres plus Gaussian noise of the scenario's ``vision.sigma`` at the scenario's
-    ``vision.fps``: the paper's camera, for reproducing the paper and the noise benchmark, and for
-    now the default (see the comment on ``model``).
+    ``vision.fps``: the paper's camera, for reproducing the paper and the noise benchmark.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    # Still eq2 by default: with "rendered" the five shipped scenarios pass end to end, but the test
-    # suite's premises (every object in every look, sigma as the camera's noise) and its time (about
-    # twice as long on two cores) are not yet adapted to it; see README, "The camera".
     model: Literal["rendered", "eq2"] = Field(
-        "eq2", description="'rendered': positions measured in rendered depth images; 'eq2': true centres plus "
+        "rendered", description="'rendered': positions measured in rendered depth images; 'eq2': true centres plus "
         "Gaussian noise (the paper's eq. 2, sigma and fps from the scenario's vision block)")
     # 5 Hz is what the key-frame stage keeps (KeyframeParams.target_fps); each extra frame rendered costs
     # ~20-30 ms per desk camera with the Panda in view (docs/benchmarks.md, bench_camera).

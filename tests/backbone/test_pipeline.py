@@ -14,23 +14,26 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def learned(tmp_path_factory, prefect_server):
-    """Experiment 1 run up to the knoxels, twice, then once more with another sigma."""
+    """Experiment 1 run up to the knoxels, twice, then once with a camera that loses frames, then
+    once with another sigma (eq. 2's noise, which the measured camera does not read)."""
     root = tmp_path_factory.mktemp("pipeline")
     data = root / "data"
     scenario = root / "experiment1.yaml"
     shutil.copy(SCENARIOS / "experiment1.yaml", scenario)
     first = knoxel_cli("run", scenario, "--data", data, "--until", "knoxels")
     second = knoxel_cli("run", scenario, "--data", data, "--until", "knoxels")
-    edited = yaml.safe_load(scenario.read_text())
-    edited["vision"]["sigma"] = 0.005
-    noisier = root / "experiment1_noisier.yaml"
-    noisier.write_text(yaml.safe_dump(edited, sort_keys=False))
-    third = knoxel_cli("run", noisier, "--data", data, "--until", "knoxels")
-    return data, first, second, third
+    runs = []
+    for key, value in (("drop_rate", 0.1), ("sigma", 0.005)):
+        edited = yaml.safe_load(scenario.read_text())
+        edited["vision"][key] = value
+        other = root / f"experiment1_{key}.yaml"
+        other.write_text(yaml.safe_dump(edited, sort_keys=False))
+        runs.append(knoxel_cli("run", other, "--data", data, "--until", "knoxels"))
+    return data, first, second, runs[0], runs[1]
 
 
 def test_first_run_writes_frames_for_both_demonstrations(learned):
-    data, first, _, _ = learned
+    data, first, _, _, _ = learned
     assert first.returncode == 0, first.stderr
     states = stage_states(first.stdout)
     assert states["simulate"] == states["camera"] == states["keyframes"] == states["knoxels"] == "Completed"
@@ -41,33 +44,39 @@ def test_first_run_writes_frames_for_both_demonstrations(learned):
 
 
 def test_identical_rerun_is_cached_and_writes_nothing(learned):
-    data, _, second, third = learned
+    data, _, second, _, _ = learned
     assert second.returncode == 0, second.stderr
     states = stage_states(second.stdout)
     assert {states[s] for s in ("simulate", "camera", "keyframes", "knoxels")} == {"Cached"}
 
 
-def test_changing_sigma_reruns_exactly_the_stages_downstream_of_it(learned):
-    data, _, _, third = learned
-    assert third.returncode == 0, third.stderr
-    states = stage_states(third.stdout)
-    assert states["simulate"] == "Cached"  # the physics does not depend on the camera noise
+def test_a_camera_change_reruns_exactly_the_stages_downstream_of_it(learned):
+    data, _, _, lossy, _ = learned
+    assert lossy.returncode == 0, lossy.stderr
+    states = stage_states(lossy.stdout)
+    assert states["simulate"] == "Cached"  # the physics does not depend on the camera
     assert states["camera"] == states["keyframes"] == states["knoxels"] == "Completed"
     versions = knoxel_cli("versions", "frames", "--data", data)
     lines = versions.stdout.strip().splitlines()
     assert versions.returncode == 0 and len(lines) == 2
     assert len(knoxel_cli("versions", "true_poses", "--data", data).stdout.strip().splitlines()) == 1
-    sigmas = []
+    rates = []
     for line in lines:
         v = line.split()[0]
         shown = knoxel_cli("show", "frames", "--data", data, "--version", v, "--json")
         assert shown.returncode == 0, shown.stderr
-        sigmas.append(json.loads((data / "frames.parquet" / v / "manifest.json").read_text())["params"]["sigma"])
-    assert sorted(sigmas) == [0.0033, 0.005]
+        rates.append(json.loads((data / "frames.parquet" / v / "manifest.json").read_text())["params"]["drop_rate"])
+    assert sorted(rates) == [0.0, 0.1]
+
+
+def test_a_new_sigma_reruns_nothing_of_the_measured_camera(learned):
+    data, _, _, _, noisier = learned
+    assert noisier.returncode == 0, noisier.stderr
+    assert set(stage_states(noisier.stdout)[s] for s in ("simulate", "camera", "keyframes", "knoxels")) == {"Cached"}
 
 
 def test_one_stage_alone_on_pinned_inputs(learned):
-    data, _, _, _ = learned
+    data, _, _, _, _ = learned
     frames_versions = [l.split()[0] for l in knoxel_cli("versions", "frames", "--data", data).stdout.splitlines()]
     before = len(knoxel_cli("versions", "keyframes", "--data", data).stdout.splitlines())
     scenario = SCENARIOS / "experiment1.yaml"
@@ -84,7 +93,7 @@ def test_one_stage_alone_on_pinned_inputs(learned):
 
 
 def test_pinning_a_missing_version_is_one_clear_error(learned):
-    data, _, _, _ = learned
+    data, _, _, _, _ = learned
     r = knoxel_cli("stage", "keyframes", SCENARIOS / "experiment1.yaml", "--data", data,
                    "--version", "frames=2000-01-01T00.00.00.000Z")
     assert r.returncode == 2

@@ -87,9 +87,12 @@ def test_the_failure_line_says_which_judgement_disagreed():
 # An injected perception fault (ExecParams.fault_camera_offset): the learning robot's camera is
 # 3.5 cm off along x while it executes. It grasps the object where it sees it and puts it down
 # where it sees the place, so by its own eyes the object stands at the place; by the simulator's
-# truth it stands 3.5 cm away, beyond the `at` relation's 3 cm. With the camera of today (true
-# centres plus noise) no real scene gives that run for sure: perception and truth differ by noise.
-FAULT = ("--set", "execution.fault_camera_offset=[0.035, 0, 0]")
+# truth it stands 3.5 cm away, beyond the `at` relation's 3 cm. No real scene gives that run for
+# sure, so it is injected; with the paper's camera (eq. 2), whose looks are the truth plus noise, the
+# offset is all that separates them. (With the measured camera the first pick aimed 3.5 cm off
+# missed, the retry pushed the prism, and the fingers' closing took up part of the offset: it stood
+# 2 cm from the place, within `at`; the fault then proves nothing about the judging.)
+FAULT = ("--set", "execution.fault_camera_offset=[0.035, 0, 0]", "--set", "vision.model=eq2")
 PERCEPTION_ERROR = "goal not reached: it holds as perceived but not by the simulator's truth: a perception error"
 
 
@@ -120,7 +123,8 @@ def test_demo_and_sweeps_fail_it_too(fooled):
     d = knoxel_cli("demo", SCENARIOS / "place.yaml", "--data", root, *FAULT)  # every stage cached
     assert d.returncode == 1 and PERCEPTION_ERROR in d.stderr, d.stderr
     spec = RunSpec(scenario_path=str(SCENARIOS / "place.yaml"), data_dir=str(root / "place"),
-                   overrides={"execution.fault_camera_offset": [0.035, 0, 0]}, seed=5)  # place.yaml's seed
+                   overrides={"execution.fault_camera_offset": [0.035, 0, 0], "vision.model": "eq2"},
+                   seed=5)  # place.yaml's seed
     row = judge_run(spec, "place", None, "", 1.0, records_before=0)
     assert row["goal_satisfied"] and not row["goal_satisfied_truth"] and not row["passed"] and not row["error"], row
     assert "FAIL (not: goal_satisfied_truth" in progress_line(1, 1, row)

@@ -19,6 +19,7 @@ from knoxel.execution import ExecParams, execute_plan, free_spot, not_upright, o
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.problem import place_constant
 from knoxel.sim import Body, World, build_reproduction, true_scene
+from knoxel.sim.vision_params import VisionParams
 from tests.execution.plans import EXP1_CONCEPTS, EXP1_PLAN, EXP2_CONCEPTS, RealReplanner, exp2_plan, plan_table
 
 
@@ -85,8 +86,10 @@ def test_experiment1_hand_plan_is_executed_and_seen(exp1):
         truth = final_truth.set_index("object_id")
         assert truth.loc["green_prism_r", "desk"] == "desk2"  # fetched from desk1
         seen = result.final_scene.set_index("object_id")
-        assert np.allclose(seen[["x", "y", "z"]].to_numpy(float), truth.loc[seen.index, ["x", "y", "z"]].to_numpy(float),
-                           atol=0.006)
+        # the camera measures a top face's centre: a prism's is its triangle's centroid, a sixth of its
+        # height off the bounding-box centre the truth reports
+        faces = np.array([[*world.face_centre(o), world.pose(o).z] for o in seen.index])
+        assert np.allclose(seen[["x", "y", "z"]].to_numpy(float), faces, atol=0.006)
         # before / after pictures: two desk views side by side
         after = scene_png(world)
         for png in (before, after):
@@ -112,7 +115,11 @@ def test_object_on_the_floor_is_left_out_of_the_replan(exp1):
         replan = RealReplanner(exp1, EXP1_CONCEPTS)
         # a wrong first plan: the robot holds nothing, so the effect cannot show
         bad = plan_table([("place-on", ["yellow_prism_r", "red_prism_r", "desk2"])])
-        result = execute_plan(Body(world, robot), bad, replan, ExecParams(), exp1.vision.sigma, exp1.seed)
+        # the paper's camera (eq. 2) sees every object: the floor beside a desk is out of every desk
+        # camera's view, so the measured camera would not see the prism at all (the rule under test
+        # is what the executor does with an object it sees there)
+        body = Body(world, robot, VisionParams(model="eq2"))
+        result = execute_plan(body, bad, replan, ExecParams(), exp1.vision.sigma, exp1.seed)
         log = result.log
         _check_log(log, world)
         assert not log.observed.iloc[0] and "not holding" in log.note.iloc[0]

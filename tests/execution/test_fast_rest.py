@@ -21,6 +21,7 @@ import pytest
 from knoxel.execution import ExecParams, execute_plan
 from knoxel.sim import Body, SimParams, build_reproduction, true_scene
 from knoxel.sim.rest import Mode
+from knoxel.sim.vision_params import VisionParams
 from tests.execution.plans import EXP1_CONCEPTS, EXP1_PLAN, EXP2_CONCEPTS, RealReplanner, exp2_plan, plan_table
 
 CREEP = 0.00002  # m/s
@@ -31,7 +32,11 @@ SAME = ["attempt", "step", "action", "robot_desk", "observed", "note"]
 
 def _execute(scenario, steps, concepts, params: SimParams):
     with build_reproduction(scenario, params) as world:
-        result = execute_plan(Body(world, world.robot), plan_table(steps), RealReplanner(scenario, concepts),
+        # the paper's camera (eq. 2): its noise is the same draw in both runs, so what the looks differ by
+        # is the physics under test; the measured camera's is not (an object a pixel larger in one run
+        # shifts every later pixel's draw), and adds a millimetre or two of its own
+        body = Body(world, world.robot, VisionParams(model="eq2"))
+        result = execute_plan(body, plan_table(steps), RealReplanner(scenario, concepts),
                               ExecParams(), scenario.vision.sigma, scenario.seed, scenario.vision.fps)
         return result, dict(world.rest.counts), true_scene(world)
 

@@ -3,7 +3,8 @@ artifact and the cause; nothing half-written is left; the rerun on a freed disk 
 
 The data dir is a real tmpfs (mounted by the test, so it needs root or CAP_SYS_ADMIN; skipped
 otherwise). ``--until simulate`` runs first on a roomy tmpfs; the tmpfs is then shrunk to what
-it holds plus 64 KiB, which the camera's frames (some hundred KiB) cannot fit in.
+it holds plus two pages: the staging folder's lease fits, the camera's frames (about 25 KiB of
+experiment 1's at 5 Hz) do not.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from tests.faults.helpers import check_data_dir, one_line, staging_dirs
 pytestmark = pytest.mark.slow
 
 SCENARIO = SCENARIOS / "experiment1.yaml"
-ROOM = 64 * 1024  # bytes left free once simulate's outputs are stored
+ROOM = 2 * 4096  # bytes left free once simulate's outputs are stored (tmpfs counts whole pages)
 
 
 def _mount(path, size: str, remount: bool = False) -> subprocess.CompletedProcess:
