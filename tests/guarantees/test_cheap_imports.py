@@ -153,3 +153,27 @@ def test_kept_facts_are_used_only_for_the_same_versions(tmp_path):
     assert list(same.outcome) == ["goal_satisfied", "replans"] and not same.problems  # nothing loaded
     other = RunSummary.from_refs(store, {**refs, "plan": "2026-01-02T00.00.00.000Z"}, earlier=[kept])
     assert not other.concepts and "plan" in other.problems  # another plan version: loaded, not kept
+
+
+def test_checking_a_table_imports_no_dask_and_still_refuses_a_bad_one():
+    """pandera would import dask.dataframe (1.4 s) to build any model's schema, dask being installed
+    for the sweeps; the schemas answer pandera's question with pandas' types (``schemas/_base.py``)."""
+    code = """
+import json, sys
+import pandas as pd
+import pandera.errors
+from knoxel import schemas
+good = pd.DataFrame(dict(concept_id=[0], formula=["F4"], n_sources=[2], n_capacity=[3], goal_pddl=["(and)"]))
+schemas.Goals.validate(good)
+refused = []
+for bad in (good.assign(formula=["F5"]), good.assign(n_sources=[-1]), good.drop(columns=["goal_pddl"]),
+            good.assign(extra=[1])):
+    try:
+        schemas.Goals.validate(bad)
+    except (pandera.errors.SchemaError, pandera.errors.SchemaErrors) as e:
+        refused.append(type(e).__name__)
+print(json.dumps({"dask": "dask" in sys.modules, "refused": len(refused)}))
+"""
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == {"dask": False, "refused": 4}
