@@ -109,7 +109,13 @@ def sweep_run(spec: RunSpec, name: str) -> dict[str, Any]:
 
 
 def _dask_runner(address: str | None):
+    import logging
+
     from prefect_dask import DaskTaskRunner
+
+    # the environment variable above reaches the workers; this process's distributed may have read
+    # its configuration before it was set (a nanny's "worker still alive, killing" at shutdown showed)
+    logging.getLogger("distributed").setLevel(logging.ERROR)
 
     if address:
         return DaskTaskRunner(address=address)

@@ -1,8 +1,8 @@
 """Two `knoxel run`s at once into the same data dir: both succeed, nothing is corrupted.
 
 Four real processes start together: a pair running the same scenario into one data dir, and
-a pair running experiment 1 and a copy of it with another ``vision.sigma`` into another data
-dir (so the physics is shared by cache key while the camera differs). Both pairs race on
+a pair running experiment 1 and a copy of it whose camera loses frames (``vision.drop_rate``)
+into another data dir (so the physics is shared by cache key while the camera differs). Both pairs race on
 the same version reservation, staging area and run records, and on Prefect's result store.
 """
 
@@ -28,10 +28,10 @@ def raced(tmp_path_factory, prefect_server):
     same, mixed = root / "same", root / "mixed"
     e1 = root / "experiment1.yaml"
     shutil.copy(SCENARIOS / "experiment1.yaml", e1)
-    noisy = yaml.safe_load(e1.read_text())
-    noisy["vision"]["sigma"] = 0.005
-    e1n = root / "experiment1_noisier.yaml"
-    e1n.write_text(yaml.safe_dump(noisy, sort_keys=False))
+    lossy = yaml.safe_load(e1.read_text())
+    lossy["vision"]["drop_rate"] = 0.1
+    e1n = root / "experiment1_lossy.yaml"
+    e1n.write_text(yaml.safe_dump(lossy, sort_keys=False))
     procs = [start_cli("run", e1, "--data", same, "--until", UNTIL),
              start_cli("run", e1, "--data", same, "--until", UNTIL),
              start_cli("run", e1, "--data", mixed, "--until", UNTIL),
@@ -73,15 +73,15 @@ def test_both_run_records_are_there_and_consistent(raced, pair):
         assert lineage_problems(data, rec) == []
 
 
-def test_each_run_of_the_mixed_pair_got_its_own_sigma(raced):
+def test_each_run_of_the_mixed_pair_got_its_own_camera(raced):
     data, _ = raced["mixed"]
     e1, e1n = raced["scenarios"]
-    want = {str(e1): 0.0033, str(e1n): 0.005}
+    want = {str(e1): 0.0, str(e1n): 0.1}
     got = {}
     for rec in raced["records"]["mixed"]:
         v = rec["artifacts"]["frames"]
         m = json.loads((data / "frames.parquet" / v / "manifest.json").read_text())
-        got[rec["scenario"]] = m["params"]["sigma"]
+        got[rec["scenario"]] = m["params"]["drop_rate"]
     assert got == want
     # the two frames versions differ, the physics is the same experiment
     frames = {rec["artifacts"]["frames"] for rec in raced["records"]["mixed"]}

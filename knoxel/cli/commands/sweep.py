@@ -11,6 +11,8 @@ unknown parameter) is one line on stderr and exit code 2, before anything runs o
 
 from __future__ import annotations
 
+import importlib.util
+
 import os
 from pathlib import Path
 from typing import Any, Optional
@@ -51,11 +53,10 @@ def _inputs(scenarios: list[Path], seeds: str, data: Path, runner: str, address:
 
     helpers.check_runner(runner, address)
     min_pass = helpers.check_min_pass(min_pass)
-    if runner == "dask":
-        try:
-            import prefect_dask  # noqa: F401
-        except ImportError:
-            raise InputError("--runner dask needs prefect-dask: pip install prefect-dask") from None
+    # looked up, not imported: importing it imports distributed, whose logging is set up on import
+    # (knoxel.flows.sweep quiets it first)
+    if runner == "dask" and importlib.util.find_spec("prefect_dask") is None:
+        raise InputError("--runner dask needs prefect-dask: pip install prefect-dask")
     seed_list = helpers.parse_seeds(seeds)
     overrides = parse_overrides(sets)
     paths = [str(p.resolve()) for p in expand_scenarios(scenarios)]
