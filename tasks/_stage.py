@@ -73,7 +73,6 @@ def scenario_vision(spec: RunSpec) -> dict:
     return v if spec.config.vision.model == "eq2" else {k: x for k, x in v.items() if k != "sigma"}
 
 
-
 @dataclass
 class StageContext:
     """What a sighted stage's ``run`` sees: its parameters and its inputs, loaded on demand.

@@ -14,10 +14,8 @@ def params(spec: RunSpec) -> dict:
     v = scenario_vision(spec)
     # the camera's parameters and the simulator's (it rebuilds the world to render it) are declared
     # in ``config``; the scene it films is the scenario's
-    out = {"drop_rate": v["drop_rate"], "seed": spec.scenario.seed}
-    if spec.config.vision.model == "eq2":
-        out["sigma"] = v["sigma"]
-    else:
+    out = {k: v[k] for k in ("drop_rate", "sigma") if k in v} | {"seed": spec.scenario.seed}
+    if spec.config.vision.model == "rendered":
         out.update(desks=s["desks"], demonstrations=s["demonstrations"])
     return out
 
