@@ -111,6 +111,18 @@ class Arm:
                                    physicsClientId=cid)
         p.setJointMotorControlArray(self.arm, self.ik_joints, p.POSITION_CONTROL, targetPositions=targets,
                                     forces=[500.0] * 7 + [100.0, 100.0], physicsClientId=cid)
+        self.gripper.carry_rider()
+
+    def ride(self, on: bool) -> None:
+        """Start or end an unsimulated carry of the held object (``knoxel.sim.rest``, RIDE): either
+        way the load is first put where the hand holds it now."""
+        g = self.gripper
+        if on == g.riding or (on and g.held is None):
+            return
+        self.sync()  # riding, this puts the load where the hand is; not yet riding, only the hand
+        g.riding = on
+        if on:
+            g.carry_rider()
 
     def _step(self, base: BasePose, q, finger: float) -> None:
         moved = (base.x, base.y, base.yaw) != (self.base.x, self.base.y, self.base.yaw) \
@@ -121,7 +133,9 @@ class Arm:
         self._still = not moved
         self.world.step()
         g = self.gripper
-        if g.closing or g.held is not None or g.stops != [None, None]:
+        if g.riding:
+            pass  # the load moves with the hand: what the pads touch is as it was when the ride began
+        elif g.closing or g.held is not None or g.stops != [None, None]:
             self.sync()  # the pads feel the state just simulated
             g.after_step(self.finger)
         for w in self._watch:
@@ -210,8 +224,11 @@ class Arm:
         dist = float(np.linalg.norm(goal - start))
         f0 = self.finger
         f1 = f0 if finger is None else finger
+        # a correction under a millimetre (a lift to the carry height the hand is already at, but
+        # for how far the load sags in the grasp) takes the steps its speed needs, not a whole
+        # min_motion_time: at 0.1 mm the load's sag decided whether a carry began 0.25 s later
         duration = max(MIN_JERK_PEAK * dist / speed, MIN_JERK_PEAK * abs(turn) / pr.joint_speed,
-                       pr.min_motion_time if dist > 1e-4 or abs(turn) > 1e-4 else 0.0,
+                       pr.min_motion_time if dist > 1e-3 or abs(turn) > 1e-3 else 0.0,
                        pr.grip_time if f1 != f0 else 0.0)
         n = int(math.ceil(duration * pr.physics_hz))
         if n == 0:
@@ -261,12 +278,14 @@ class Arm:
         return self.gripper.grasp(width)
 
     def _release(self) -> float:
+        self.ride(False)
         self.gripper.release()
         self._grasp_offset = None
         return self.world.time
 
     def open_hand(self, by: float | None = None) -> None:
         """Let go and open each finger by ``by`` (default ``SimParams.grip_loosen``) from where it stopped."""
+        self.ride(False)
         self.gripper.open()
         self._grasp_offset = None
         self._loosen(self.params.grip_loosen if by is None else by)

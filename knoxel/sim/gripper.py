@@ -28,11 +28,13 @@ FINGER_LINKS = ("panda_leftfinger", "panda_rightfinger")
 
 @dataclass
 class Held:
-    """What the gripper holds: the object's id, the constraint and the grip width (m)."""
+    """What the gripper holds: the object's id, the constraint, the grip width (m) and the
+    object's centre-of-mass frame in the hand's frame the constraint holds it at."""
 
     obj: str
     constraint: int
     width: float
+    in_hand: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
 
 
 class Gripper:
@@ -55,6 +57,7 @@ class Gripper:
         self.closing = False
         self.held: Held | None = None
         self.lost: str | None = None  # the object the grasp last let go of by itself
+        self.riding = False  # the held object follows the hand rigidly, unsimulated (``carry_rider``)
 
     # ------------------------------------------------------------------ what the pads feel
     def penetration(self, finger: int) -> tuple[str, float] | None:
@@ -118,7 +121,7 @@ class Gripper:
                                parentFrameOrientation=rel_orn, childFrameOrientation=[0, 0, 0, 1],
                                physicsClientId=cid)
         p.changeConstraint(c, maxForce=self.max_force, physicsClientId=cid)
-        self.held, self.lost = Held(obj=obj, constraint=c, width=width), None
+        self.held, self.lost = Held(obj=obj, constraint=c, width=width, in_hand=(rel_pos, rel_orn)), None
         return obj
 
     def release(self) -> None:
@@ -126,6 +129,32 @@ class Gripper:
         if self.held is not None:
             p.removeConstraint(self.held.constraint, physicsClientId=self.cid)
             self.held = None
+        self.riding = False
+
+    # ------------------------------------------------------------------ an unsimulated carry
+    def load(self) -> float:
+        """The force (N) the grasp constraint applied in the last simulated step."""
+        f = p.getConstraintState(self.held.constraint, physicsClientId=self.cid)
+        return (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) ** 0.5
+
+    def carry_rider(self) -> None:
+        """Put the riding object where the constraint holds it in the hand, moving with the hand.
+
+        Called whenever the arm's state is written into pybullet (``Arm.sync``), so the object is
+        wherever the hand is when anything reads either. The velocity is the hand frame's at the
+        object's centre of mass, so a simulated step after the ride goes on from the carry's motion."""
+        if not self.riding or self.held is None:
+            return
+        cid = self.cid
+        ls = p.getLinkState(self.body, self.tcp_link, computeLinkVelocity=True, computeForwardKinematics=True,
+                            physicsClientId=cid)
+        pos, orn = p.multiplyTransforms(ls[0], ls[1], *self.held.in_hand)
+        v, w = ls[6], ls[7]
+        r = (pos[0] - ls[0][0], pos[1] - ls[0][1], pos[2] - ls[0][2])
+        lin = (v[0] + w[1] * r[2] - w[2] * r[1], v[1] + w[2] * r[0] - w[0] * r[2], v[2] + w[0] * r[1] - w[1] * r[0])
+        body = self.objects()[self.held.obj]
+        p.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=cid)
+        p.resetBaseVelocity(body, lin, w, physicsClientId=cid)
 
     @property
     def holding(self) -> str | None:

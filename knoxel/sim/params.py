@@ -26,6 +26,10 @@ class SimParams(BaseModel):
     rest_after: float = Field(0.25, gt=0, description="an object rests unsimulated only after this long below rest_speed (s)")
     rest_margin: float = Field(0.05, gt=0, description="a resting object whose box comes this close to the robot's "
                                "(hand and load, links, base) or to a simulated object's box is simulated (m)")
+    # Carries of experiment 2 measured 0.7 N median, 1.4 N at most, against grasp_force 60 N.
+    ride_load: float = Field(0.25, gt=0, le=1, description="a load carried clear of everything moves with the hand "
+                             "unsimulated once the grasp has held it below this fraction of grasp_force for rest_after "
+                             "seconds (knoxel.sim.rest, RIDE)")
     gravity: float = Field(9.81, gt=0, description="gravity magnitude (m/s^2), pointing down -z")
     friction: float = Field(0.7, ge=0, description="lateral friction of objects, desks and gripper")
     object_density: float = Field(600.0, gt=0, description="density of cubes, cylinders and prisms (kg/m^3)")

@@ -11,6 +11,14 @@ physics only matters for the objects. Each world step is one of three kinds (``R
 - ``CARRY``: the robot carries an object clear of every other object, all of them at rest: those
   are put to sleep (Bullet solves no contact of theirs, and they do not creep), the robot and
   its load are simulated.
+- ``RIDE``: a carry that has gone on for ``SimParams.rest_after`` seconds of simulated physics
+  with the grasp constraint's force below ``SimParams.ride_load`` of its limit: no physics
+  step; the load is held where the constraint holds it in the hand and moves with the hand
+  (``Gripper.carry_rider``). Clear of everything, nothing but the constraint and the pads act on
+  the load, and a constraint far below its limit neither slips nor lets the pads lose touch;
+  what the simulated carry adds is the constraint's softness, the load trailing the kinematic
+  hand by up to ~6 mm at carry speed and closing up when the hand stops. The first step that
+  is not clear (or the release) simulates again from there, at the hand's velocity.
 - ``SKIP``: nothing held, every object at rest and clear of the robot: no physics step at all.
   The clock, the robot's kinematic motion and the camera's recording go on as before, so the
   camera still records a frame at every ``1/fps`` of simulated time.
@@ -35,7 +43,11 @@ class Mode(enum.Enum):
     FULL = "full"
     PART = "part"
     CARRY = "carry"
+    RIDE = "ride"
     SKIP = "skip"
+
+
+UNSIMULATED = (Mode.SKIP, Mode.RIDE)  # the steps with no physics step
 
 
 class RestGuard:
@@ -54,6 +66,9 @@ class RestGuard:
         self._box: dict[int, tuple] = {}  # body -> its AABB (lo, hi), current unless _stale (asleep: always)
         self._stale = True
         self._clear: tuple | None = None  # (held body, Robot.travel, slack) when last found clear
+        self.ride_load = pr.ride_load * pr.grasp_force  # N
+        self._quiet: tuple[int | None, int] = (None, 0)  # (load, its consecutive simulated CARRY steps with
+        # the grasp's force below ride_load)
         self.counts: Counter = Counter()  # steps per Mode, for the benchmarks
         self.last: Mode | None = None
         self._rim2: list[tuple[int, float]] = []
@@ -61,16 +76,18 @@ class RestGuard:
     def forget(self) -> None:
         """Count no object at rest any more (every body simulated until it is again): after a body
         was moved from outside the physics (``resetBasePositionAndOrientation``), which no
-        simulated step has seen."""
+        simulated step has seen, or pushed by a force from outside the physics."""
         self.still.clear()
         self.resting.clear()
+        self._quiet = (None, 0)
         self._stale = True
         self._clear = None
         self._sleep_all_but(None)
 
     def skipping(self) -> bool:
-        """Whether the last step was skipped (the next one likely is too: the robot's state may wait)."""
-        return self.last is Mode.SKIP
+        """Whether the last step had no physics step (the next one likely has none either: the
+        robot's state may wait until something reads it)."""
+        return self.last in UNSIMULATED
 
     # ------------------------------------------------------------------ the decision
     def mode(self) -> Mode:
@@ -82,7 +99,10 @@ class RestGuard:
         moving = len(w.objects) - len(self.resting) - (1 if held is not None and held not in self.resting else 0)
         if moving == 0 and not self._near(robot, held):
             if held is None:
+                self._quiet = (None, 0)
                 return Mode.SKIP
+            if self._quiet[0] == held and self._quiet[1] >= self.need:
+                return Mode.RIDE
             self._sleep_all_but({held})
             return Mode.CARRY
         self._sleep_all_but(self._awake(robot, held))
@@ -92,12 +112,20 @@ class RestGuard:
         """Count the step; after a simulated step, update which objects are at rest."""
         self.counts[mode] += 1
         self.last = mode
-        if mode is Mode.SKIP or not self.enabled:
+        if mode in UNSIMULATED or not self.enabled:
             return
         cid = self.world.client
         self._stale = True  # the awake objects may have moved
-        if mode is not Mode.CARRY:
+        if mode is Mode.CARRY:
+            g = self.world.robot.gripper
+            held = self.world.objects[g.held.obj].body if g.held is not None else None
+            if held is not None and g.load() < self.ride_load:
+                self._quiet = (held, self._quiet[1] + 1 if self._quiet[0] == held else 1)
+            else:
+                self._quiet = (None, 0)
+        else:
             self._clear = None
+            self._quiet = (None, 0)
         speed2 = self.speed * self.speed
         asleep = self.asleep
         for b, rim2 in self._rims():

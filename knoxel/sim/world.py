@@ -18,7 +18,7 @@ import pybullet_data
 
 from knoxel.scenario import Desk, SceneObject
 from knoxel.sim.params import SimParams
-from knoxel.sim.rest import Mode, RestGuard
+from knoxel.sim.rest import UNSIMULATED, Mode, RestGuard
 
 # collision groups: desks/floor, objects, robot
 GROUP_STATIC, GROUP_OBJECT, GROUP_ROBOT = 1, 2, 4
@@ -298,11 +298,13 @@ class World:
         """Advance the physics by ``n`` steps, sampling poses for an active recording.
 
         A step where every object rests clear of the robot solves no contact of theirs
-        (``knoxel.sim.rest``); the clock and the recording advance the same. A body moved
-        from outside the physics needs ``self.rest.forget()`` (``settle`` does it)."""
+        (``knoxel.sim.rest``); the clock and the recording advance the same. A body moved or
+        pushed from outside the physics needs ``self.rest.forget()`` (``settle`` does it)."""
         for _ in range(n):
             mode = self.rest.mode()
-            if mode is not Mode.SKIP:
+            if self.robot is not None:
+                self.robot.ride(mode is Mode.RIDE)
+            if mode not in UNSIMULATED:
                 if self.robot is not None:
                     self.robot.sync()
                 p.stepSimulation(physicsClientId=self.client)
@@ -339,6 +341,7 @@ class World:
     def pose(self, obj_id: str) -> Pose:
         """The object's centre (not its centre of mass), yaw and speeds."""
         o = self.objects[obj_id]
+        self._fresh(obj_id)
         pos, orn = p.getBasePositionAndOrientation(o.body, physicsClientId=self.client)
         lin, ang = p.getBaseVelocity(o.body, physicsClientId=self.client)
         if o.com != (0.0, 0.0, 0.0):
@@ -348,9 +351,17 @@ class World:
 
     def tilt(self, obj_id: str) -> float:
         """Angle between the object's z axis and world z (rad)."""
+        self._fresh(obj_id)
         _, orn = p.getBasePositionAndOrientation(self.objects[obj_id].body, physicsClientId=self.client)
         m = p.getMatrixFromQuaternion(orn)
         return math.acos(max(-1.0, min(1.0, m[8])))
+
+    def _fresh(self, obj_id: str) -> None:
+        """A load riding in the hand (``knoxel.sim.rest``, RIDE) is where the hand is once the
+        robot's last commanded state is written."""
+        r = self.robot
+        if r is not None and r.gripper.riding and r.gripper.held.obj == obj_id:
+            r.sync()
 
     def is_still(self, obj_id: str) -> bool:
         ps = self.pose(obj_id)

@@ -92,6 +92,7 @@ def test_a_held_object_pulled_free_is_released(cube_world):
     pulled = 0
     while r.holding is not None and pulled < 240:
         p.applyExternalForce(body, -1, [0.0, 0.0, 400.0], [0, 0, 0], p.LINK_FRAME, physicsClientId=w.client)
+        w.rest.forget()  # a force from outside the physics: the rest guard cannot foresee it
         r._hold_still(1.0 / w.params.physics_hz)
         pulled += 1
     assert r.holding is None and _constraints(w) == 0
