@@ -15,13 +15,15 @@ def params(spec: RunSpec) -> dict:
 def run(ctx: StageContext) -> dict:
     # The simulator builds the world from the scenario; the stage passes on only what the
     # robot's camera and its object knowledge give.
+    from knoxel.execution.params import frames_per_look
     from knoxel.sim import Body, build_reproduction, derive_seed
 
     p = ctx.params
     world = build_reproduction(ctx.scenario, ctx.config.sim)
     try:
         body = Body(world, world.robot, ctx.config.vision)
-        scene = body.look(p["scenario_vision"].get("sigma", 0.0), derive_seed(p["seed"], "scene"), ctx.config.execution.n_frames,
+        frames = frames_per_look(ctx.config.execution.n_frames, ctx.config.vision.model)
+        scene = body.look(p["scenario_vision"].get("sigma", 0.0), derive_seed(p["seed"], "scene"), frames,
                           p["scenario_vision"]["fps"])
     finally:
         world.close()

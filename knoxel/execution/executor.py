@@ -17,7 +17,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from knoxel.execution.params import ExecParams
+from knoxel.execution.params import ExecParams, frames_per_look
 from knoxel.planning.actions import BY_NAME
 from knoxel.planning.errors import PlanningError
 from knoxel.planning.problem import place_constant
@@ -155,7 +155,8 @@ class _Executor:
             self.body.park()
         self.looks += 1
         seed = derive_seed(self.seed, "execute", "look", self.looks)
-        self.scene = _miscalibrated(self.body.look(self.sigma, seed, self.params.n_frames, self.fps, colours=colours),
+        frames = frames_per_look(self.params.n_frames, self.body.camera)
+        self.scene = _miscalibrated(self.body.look(self.sigma, seed, frames, self.fps, colours=colours),
                                     self.params.fault_camera_offset)
         return self.scene
 

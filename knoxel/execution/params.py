@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
+LOOK_FRAMES = {"rendered": 3, "eq2": 10}  # frames per look of each camera (VisionParams.model) when n_frames is none
+
 
 class ExecParams(BaseModel):
     """How the learning robot executes a plan, checks it by perception, and recovers.
@@ -34,7 +36,10 @@ class ExecParams(BaseModel):
         "back again after another miss): the camera gives no yaw, and a cube lying turned 45 degrees is 7.8 cm "
         "across a square grip, wider than the open fingers leave room for",
     )
-    n_frames: int = Field(10, ge=1, description="camera frames averaged per look at the scene (one look after every step)")
+    n_frames: int | None = Field(
+        None, ge=1, description="camera frames averaged per look at the scene (one look after every step); none: the "
+        "camera's own, 3 for the measured camera (frames of a still scene differ by depth noise only: 3 and 10 frames "
+        "both gave 1.1 mm median error on experiment 2's new scene) and 10 for eq2's true centres plus noise")
     fault_step: int | None = Field(
         None, ge=0,
         description="index of the first plan's step at which the carried object is dropped mid-carry (None: no fault)",
@@ -66,3 +71,8 @@ class ExecParams(BaseModel):
         0.04, ge=0, description="gap kept between footprints when choosing a free spot on a desk (place-on-desk) (m)",
     )
     free_margin: float = Field(0.08, ge=0, description="distance of a chosen free spot from the desk's edges (m)")
+
+
+def frames_per_look(n_frames: int | None, camera: str) -> int:
+    """``ExecParams.n_frames``, or the default of ``camera`` (``VisionParams.model``) when it is none."""
+    return n_frames if n_frames is not None else LOOK_FRAMES[camera]

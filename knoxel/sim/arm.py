@@ -68,29 +68,25 @@ class Arm:
     def _apply(self, base: BasePose, q, finger: float, zero_velocity: bool = False) -> None:
         """Command the base pose, joints and fingers (with the velocities that lead there from the
         last command). While the physics rests (``knoxel.sim.rest``) nothing reads the robot's
-        pybullet state, so it is written only when something does (``sync``)."""
-        dt = self.world.dt
+        pybullet state, so it is written (and its velocities worked out) only when something
+        does (``sync``)."""
         prev = getattr(self, "_last_base", None)
-        vw = None
-        if prev is not None and not zero_velocity:
-            vw = ([(base.x - prev.x) / dt, (base.y - prev.y) / dt, 0], [0, 0, _wrap(base.yaw - prev.yaw) / dt])
-        self._last_base = BasePose(base.x, base.y, base.yaw)
         last_q = getattr(self, "_last_q", None)
         fingers = self.gripper.fingers(finger)
-        targets = [float(v) for v in q] + [float(f) for f in fingers]
-        if zero_velocity or last_q is None:
-            vels = [0.0] * len(targets)
-        else:
-            vels = [(a - b) / dt for a, b in zip(targets, last_q)]
-        self._pending = (base, vw, targets, vels)
+        same_q = q is self.q  # a base drive or a pause passes the arm's own joints on
+        targets = [*(self._last_q[:7] if same_q and last_q is not None else map(float, q)), *fingers]
+        self._pending = (base, None if zero_velocity else prev, targets, None if zero_velocity else last_q)
         if not self.world.rest.skipping():
             self.sync()
+        self._last_base = BasePose(base.x, base.y, base.yaw)
         self._last_q = targets
-        q = np.array(q, dtype=float)
         # knoxel.sim.rest: a bound on how far the hand (and what it holds) moved
-        self.travel += math.hypot(base.x - self.base.x, base.y - self.base.y) + LEVER * (
-            abs(_wrap(base.yaw - self.base.yaw)) + float(np.abs(q - self.q).sum())) + 2 * sum(
-            abs(a - b) for a, b in zip(fingers, self._fingers))
+        turn = abs(_wrap(base.yaw - self.base.yaw))
+        if not same_q:
+            q = np.array(q, dtype=float)
+            turn += float(np.abs(q - self.q).sum())
+        self.travel += math.hypot(base.x - self.base.x, base.y - self.base.y) + LEVER * turn + 2 * (
+            abs(fingers[0] - self._fingers[0]) + abs(fingers[1] - self._fingers[1]))
         self.base, self.q, self.finger, self._fingers = base, q, finger, fingers
 
     def sync(self) -> None:
@@ -99,14 +95,16 @@ class Arm:
         if pending is None:
             return
         self._pending = None
-        base, vw, targets, vels = pending
-        cid, pr = self.cid, self.params
+        base, prev, targets, last_q = pending
+        cid, pr, dt = self.cid, self.params, self.world.dt
         orn = p.getQuaternionFromEuler([0, 0, base.yaw])
         p.resetBasePositionAndOrientation(self.arm, [base.x, base.y, pr.arm_mount_height], orn, physicsClientId=cid)
         p.resetBasePositionAndOrientation(self.base_body, [base.x, base.y, pr.arm_mount_height / 2], orn,
                                           physicsClientId=cid)
-        if vw is not None:
-            p.resetBaseVelocity(self.arm, vw[0], vw[1], physicsClientId=cid)
+        if prev is not None:
+            p.resetBaseVelocity(self.arm, [(base.x - prev.x) / dt, (base.y - prev.y) / dt, 0],
+                                [0, 0, _wrap(base.yaw - prev.yaw) / dt], physicsClientId=cid)
+        vels = [0.0] * len(targets) if last_q is None else [(a - b) / dt for a, b in zip(targets, last_q)]
         p.resetJointStatesMultiDof(self.arm, self.ik_joints, [[v] for v in targets], [[v] for v in vels],
                                    physicsClientId=cid)
         p.setJointMotorControlArray(self.arm, self.ik_joints, p.POSITION_CONTROL, targetPositions=targets,
@@ -126,7 +124,8 @@ class Arm:
 
     def _step(self, base: BasePose, q, finger: float) -> None:
         moved = (base.x, base.y, base.yaw) != (self.base.x, self.base.y, self.base.yaw) \
-            or self.gripper.fingers(finger) != self._fingers or bool((np.asarray(q, dtype=float) != self.q).any())
+            or self.gripper.fingers(finger) != self._fingers \
+            or (q is not self.q and bool((np.asarray(q, dtype=float) != self.q).any()))
         if moved or not self._still:
             # a still robot was set once with zero velocity; its position motors hold it
             self._apply(base, q, finger, zero_velocity=not moved)
@@ -135,9 +134,11 @@ class Arm:
         g = self.gripper
         if g.riding:
             pass  # the load moves with the hand: what the pads touch is as it was when the ride began
-        elif g.closing or g.held is not None or g.stops != [None, None]:
+        elif g.closing or g.held is not None:
             self.sync()  # the pads feel the state just simulated
             g.after_step(self.finger)
+        elif g.stops != [None, None]:
+            g.after_step(self.finger)  # fingers that stopped on something follow the command again: no touch read
         for w in self._watch:
             if self.world.is_still(w.obj):
                 if w.since is None:

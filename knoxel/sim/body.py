@@ -60,6 +60,7 @@ class Body:
     def __init__(self, world: World, robot: Robot, vision: VisionParams | None = None):
         """``vision``: the camera (default: the measured one); ``model="eq2"``: true centres plus noise."""
         vision = vision or VisionParams()
+        self.camera: str = vision.model  # which camera the robot has (VisionParams.model)
         self.__cameras = DeskCameras(world, vision) if vision.model == "rendered" else None
         self.__memory = Memory()
         self.__world = world

@@ -11,6 +11,12 @@ the image, or such a body came into or left that overlap. The renderer is determ
 casts no shadows, so the objects' pixels of a cached image (all the measurement and the
 colours read) are those a render would give to that resolution; the robot's own pixels in
 it may be stale. Depth noise is drawn afresh for each frame.
+
+The desks are left out of a render (drawn transparent, which TinyRenderer skips) while every
+object lies wholly above the desk tops: the cameras are above them too, so no line of sight to
+an object passes through a desk, no object's pixel depends on one, and a desk covered half of
+each image (the renderer's cost is per pixel a body covers: 17 ms a frame with them, 8 without).
+An object that fell below a desk top is hidden by the desks as any camera would have it.
 """
 
 from __future__ import annotations
@@ -23,10 +29,13 @@ import pandas as pd
 from knoxel.sim._quiet import pybullet as p
 from knoxel.sim.vision import Images, View, colours, known_objects, measure
 from knoxel.sim.vision_params import VisionParams
-from knoxel.sim.world import World
+from knoxel.sim.world import DESK_RGBA, World
 
 
 STATE_RESOLUTION = 1e-4  # m, and rad or quaternion units: the render cache's comparison step
+# m: how far a resting object's box reaches into the desk top it stands on (its contact's
+# penetration and the box's margin), no more than a thin strip at the foot of its sides
+DESK_CONTACT = 0.002
 
 
 def known_table(world: World) -> pd.DataFrame:
@@ -113,19 +122,35 @@ class DeskCameras:
             self.world.robot.sync()  # the camera sees the robot where it is
         states = {b: self._state(b) for b in self._bodies} if self.params.cache else {}
         boxes = {b: self._boxes(b) for b in self._bodies} if self.params.cache else {}
-        out = []
+        out, hidden = [], None
         for desk, view in self.views.items():
             key = self._key(view, states, boxes) if self.params.cache else None
             cached = self._cache.get(desk)
             if cached is not None and key is not None and cached[0] == key:
                 images = cached[1]
             else:
+                if hidden is None:
+                    hidden = self._show_desks(not self._above_desks())
                 images = self._render(view)
                 if key is not None:
                     self._cache[desk] = (key, images)
             out.append((view, images))
+        if hidden:
+            self._show_desks(True)
         self.frames += 1
         return out
+
+    def _above_desks(self) -> bool:
+        """Whether every object lies wholly above the desk tops (but for where it stands on one)."""
+        cid, top = self.world.client, self.world.desk_top - DESK_CONTACT
+        return all(p.getAABB(o.body, physicsClientId=cid)[0][2] >= top for o in self.world.objects.values())
+
+    def _show_desks(self, show: bool) -> bool:
+        """Draw the desks or leave them out of the renders; whether they are left out."""
+        rgba = DESK_RGBA if show else (*DESK_RGBA[:3], 0.0)
+        for body in self.world.desk_bodies.values():
+            p.changeVisualShape(body, -1, rgbaColor=rgba, physicsClientId=self.world.client)
+        return not show
 
     def frame(self, rng: np.random.Generator) -> pd.DataFrame:
         """The objects perceived now (``knoxel.sim.vision.DETECTION_COLUMNS``)."""

@@ -36,6 +36,8 @@ from __future__ import annotations
 import enum
 from collections import Counter
 
+import numpy as np
+
 from knoxel.sim._quiet import pybullet as p  # not `import pybullet`: its banner would precede the CLI's one-line errors
 
 
@@ -179,13 +181,11 @@ class RestGuard:
             return False
         if self._clear is not None and self._clear[0] == held and robot.travel - self._clear[1] < self._clear[2]:
             return False
-        gap = float("inf")  # the least separation of two boxes along some axis: a lower bound of their distance
-        robot_boxes = self._robot_boxes(robot, held)
-        for body, (olo, ohi) in self._boxes().items():
-            if body != held:
-                for lo, hi in robot_boxes:
-                    gap = min(gap, max(olo[0] - hi[0], lo[0] - ohi[0], olo[1] - hi[1], lo[1] - ohi[1],
-                                       olo[2] - hi[2], lo[2] - ohi[2]))
+        r = np.array(self._robot_boxes(robot, held))  # (m, 2, 3): lo, hi
+        o = np.array([box for body, box in self._boxes().items() if body != held]).reshape(-1, 2, 3)
+        # per pair, the largest separation along some axis, a lower bound of their distance; the least over pairs
+        sep = np.maximum(o[:, None, 0] - r[None, :, 1], r[None, :, 0] - o[:, None, 1]).max(axis=2)
+        gap = float(sep.min()) if sep.size else float("inf")
         if gap < self.margin:
             self._clear = None
             return True

@@ -160,6 +160,7 @@ class World:
         self._by_body: dict[int, str] = {}
         self._recording: _Recording | None = None
         self._state_log: _Recording | None = None  # body states only, beside any recording (start_state_log)
+        self._movable: tuple[int, list] | None = None  # (bodies in pybullet, [(name, body, joint indices)])
         self.robot = None  # set by knoxel.sim.robot.Robot
         self.rest = RestGuard(self)
         cid = self.client
@@ -434,12 +435,15 @@ class World:
         cid = self.client
         if self.robot is not None:
             self.robot.sync()
+        n_bodies = p.getNumBodies(physicsClientId=cid)
+        if self._movable is None or self._movable[0] != n_bodies:  # a body was added or removed since
+            self._movable = (n_bodies, [(name, body, range(p.getNumJoints(body, physicsClientId=cid)))
+                                        for name, body in self.movable_bodies().items()])
         out = []
-        for name, body in self.movable_bodies().items():
+        for name, body, joints in self._movable[1]:
             pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-            n = p.getNumJoints(body, physicsClientId=cid)
-            joints = [float(s[0]) for s in p.getJointStates(body, range(n), physicsClientId=cid)] if n else []
-            out.append((name, *pos, *orn, joints))
+            q = [float(s[0]) for s in p.getJointStates(body, joints, physicsClientId=cid)] if len(joints) else []
+            out.append((name, *pos, *orn, q))
         return out
 
     def set_body_states(self, states: pd.DataFrame) -> None:
