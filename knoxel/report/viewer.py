@@ -127,7 +127,8 @@ def _metres(depth: np.ndarray, proj: np.ndarray) -> np.ndarray:
 
 
 def _log_images(rr, cameras) -> None:
-    """Each desk camera's RGB and depth images now, as the camera stage renders them (``DeskCameras``)."""
+    """Each desk camera's RGB and depth images now, as the camera stage renders them (``DeskCameras``),
+    with the desks drawn (the measurement leaves them out while no object is below a desk top)."""
     for view, images in cameras.shots():
         rr.log(f"cameras/{view.desk}/rgb", rr.Image(images.rgb))
         rr.log(f"cameras/{view.desk}/depth", rr.DepthImage(_metres(images.depth, view.proj), meter=1.0))
@@ -172,7 +173,7 @@ def _log_motion(rr, part: Part, world, sim, vision, fps: float, image_fps: float
     links = _robot_links(world)
     _log_robot_meshes(rr, links)
     # the robot's own pixels must be fresh in every image, which the render cache does not promise
-    cameras = DeskCameras(world, vision.model_copy(update={"cache": False}))
+    cameras = DeskCameras(world, vision.model_copy(update={"cache": False}), whole=True)
     times = part.states.drop_duplicates("frame").sort_values("frame")[["frame", "time"]]
     step = max(1, int(round(len(times) / max(1.0, (times["time"].max() - times["time"].min()) * fps))))
     next_image = -np.inf

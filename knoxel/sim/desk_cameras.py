@@ -33,9 +33,10 @@ from knoxel.sim.world import DESK_RGBA, World
 
 
 STATE_RESOLUTION = 1e-4  # m, and rad or quaternion units: the render cache's comparison step
-# m: how far a resting object's box reaches into the desk top it stands on (its contact's
-# penetration and the box's margin), no more than a thin strip at the foot of its sides
-DESK_CONTACT = 0.002
+# m: how far a resting object's box may reach below the desk top it stands on: its contact's
+# penetration and its box's margin (a prism's mesh: 2.0 mm). Its top, all the measurement reads,
+# is centimetres above; what a desk could hide is a strip at the foot of its sides.
+DESK_CONTACT = 0.005
 
 
 def known_table(world: World) -> pd.DataFrame:
@@ -48,9 +49,11 @@ def known_table(world: World) -> pd.DataFrame:
 class DeskCameras:
     """Every desk camera of ``world`` at ``params``' image size; ``shots()`` renders (or reuses) them."""
 
-    def __init__(self, world: World, params: VisionParams | None = None):
+    def __init__(self, world: World, params: VisionParams | None = None, whole: bool = False):
+        """``whole``: draw the desks in every render (images for people to look at, ``knoxel view``)."""
         self.world = world
         self.params = params or VisionParams()
+        self.whole = whole
         self.views = {d: world.desk_view(d, self.params.width, self.params.height) for d in world.desks}
         self.known = known_table(world)
         self._objects = known_objects(self.known)
@@ -130,7 +133,7 @@ class DeskCameras:
                 images = cached[1]
             else:
                 if hidden is None:
-                    hidden = self._show_desks(not self._above_desks())
+                    hidden = not self.whole and self._show_desks(not self._above_desks())
                 images = self._render(view)
                 if key is not None:
                     self._cache[desk] = (key, images)

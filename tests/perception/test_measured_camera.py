@@ -123,3 +123,30 @@ def test_an_object_under_another_is_not_perceived():
         w.settle(max_time=1.0)
         frame = DeskCameras(w, VisionParams()).frame(np.random.default_rng(0))
         assert list(frame.object_id) == ["lid"]
+
+
+def test_leaving_the_desks_out_of_a_render_changes_no_measurement(simple):
+    """The measurement's renders leave the desks out while every object is above the desk tops
+    (``knoxel.sim.desk_cameras``); with the desks drawn the frame is the same, to the bit."""
+    lean, whole = DeskCameras(simple, VisionParams()), DeskCameras(simple, VisionParams(), whole=True)
+    a, b = lean.frame(np.random.default_rng(5)), whole.frame(np.random.default_rng(5))
+    assert len(a) == len(OBJECTS)
+    assert a.equals(b)
+    # and the images differ where the desk is: the lean render did leave it out
+    (_, lean_images), = lean.shots()
+    (_, whole_images), = whole.shots()
+    desk = simple.desk_bodies["d"]
+    assert (whole_images.seg == desk).sum() > 1000 and (lean_images.seg == desk).sum() == 0
+
+
+def test_an_object_below_the_desk_top_is_hidden_by_the_desk():
+    """Under the desk top, on the floor, an object is behind the desk for the camera above it: the
+    desks are drawn then, and it is not perceived."""
+    with _world(OBJECTS[:1]) as w:
+        cube = w.objects["c"].body
+        p.resetBasePositionAndOrientation(cube, [0.0, 0.05, 0.025], [0, 0, 0, 1], physicsClientId=w.client)
+        w.rest.forget()
+        cameras = DeskCameras(w, VisionParams())
+        assert "c" not in set(cameras.frame(np.random.default_rng(2)).object_id)
+        (_, images), = cameras.shots()
+        assert (images.seg == w.desk_bodies["d"]).sum() > 1000  # the desk was drawn, and hides it
