@@ -1,7 +1,7 @@
 """When the physics may rest: objects at rest and clear of the robot need no contact solving.
 
 The robot is driven kinematically (its joints are set every step, ``knoxel.sim.arm``), so the
-physics only matters for the objects. Each world step is one of three kinds (``RestGuard.mode``):
+physics only matters for the objects. Each world step is one of these kinds (``RestGuard.mode``):
 
 - ``FULL``: every body is simulated: something moves near everything else, or the robot's
   hand (with its load) is within ``SimParams.rest_margin`` of every object.
@@ -17,7 +17,7 @@ physics only matters for the objects. Each world step is one of three kinds (``R
   (``Gripper.carry_rider``). Clear of everything, nothing but the constraint and the pads act on
   the load, and a constraint far below its limit neither slips nor lets the pads lose touch;
   what the simulated carry adds is the constraint's softness, the load trailing the kinematic
-  hand by up to ~6 mm at carry speed and closing up when the hand stops. The first step that
+  hand by up to ~5 mm at carry speed (4.6 mm measured) and closing up when the hand stops. The first step that
   is not clear (or the release) simulates again from there, at the hand's velocity.
 - ``SKIP``: nothing held, every object at rest and clear of the robot: no physics step at all.
   The clock, the robot's kinematic motion and the camera's recording go on as before, so the
@@ -114,6 +114,8 @@ class RestGuard:
         """Count the step; after a simulated step, update which objects are at rest."""
         self.counts[mode] += 1
         self.last = mode
+        if mode is Mode.RIDE:
+            self._stale = True  # the load's box moves with the hand
         if mode in UNSIMULATED or not self.enabled:
             return
         cid = self.world.client
@@ -153,6 +155,8 @@ class RestGuard:
         """Every object's AABB; a sleeping object's has not changed since it fell asleep."""
         if self._stale or len(self._box) != len(self.world.objects):
             cid = self.world.client
+            if self.world.robot is not None:
+                self.world.robot.sync()  # a riding load is where the hand is
             for o in self.world.objects.values():
                 if o.body not in self.asleep or o.body not in self._box:
                     self._box[o.body] = p.getAABB(o.body, physicsClientId=cid)

@@ -25,6 +25,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import shutil
 import socket
 import time
@@ -50,6 +51,7 @@ MANIFEST = "manifest.json"
 STAGING = ".staging"
 RUNS = "runs"
 LEASE = "lease.json"      # in every staging folder: who writes there, and until when
+CLAIM = ".claim-"         # a staging folder being claimed, before its lease is in it (claim_staging)
 LEASE_SECONDS = 600.0     # a staging folder's lease; renewed on every file its writer stages
 LOCK = ".lock"            # pipelines hold it shared while they run, gc exclusively
 UNLEASED_AGE = 60.0       # s: a staging folder without a lease this old was never claimed (killed at birth)
@@ -171,10 +173,20 @@ def _write_lease(folder: Path) -> None:
 
 
 def claim_staging(root: Path, tag: str = "") -> Path:
-    """A new staging folder under ``root``, leased to this process (see ``staging_is_dead``)."""
-    folder = root / STAGING / f"{os.getpid()}-{tag}{uuid.uuid4().hex[:8]}"
-    folder.mkdir(parents=True)
-    _write_lease(folder)
+    """A new staging folder under ``root``, leased to this process (see ``staging_is_dead``).
+
+    It appears under its writer's name only with its lease in it: it is made as a hidden claim
+    whose name says who makes it (``.claim-<pid>-<name>@<host>``), leased, then renamed. An
+    unleased folder (its writer killed between the folder and its lease) counted as debris only
+    after ``UNLEASED_AGE``, so a rerun soon after kept it; an unleased claim is judged by its name."""
+    staging = root / STAGING
+    staging.mkdir(parents=True, exist_ok=True)
+    name = f"{os.getpid()}-{tag}{uuid.uuid4().hex[:8]}"
+    claim = staging / f"{CLAIM}{name}@{socket.gethostname()}"
+    claim.mkdir()
+    _write_lease(claim)
+    folder = staging / name
+    os.rename(claim, folder)
     return folder
 
 
@@ -190,6 +202,9 @@ def staging_is_dead(folder: Path, now: float | None = None) -> str | None:
         lease = json.loads((folder / LEASE).read_text())
         host, pid, expires = str(lease["host"]), int(lease["pid"]), float(lease["expires"])
     except FileNotFoundError:
+        claim = re.fullmatch(rf"{re.escape(CLAIM)}(\d+)-.*@(.+)", folder.name)
+        if claim and claim.group(2) == socket.gethostname() and not _pid_alive(int(claim.group(1))):
+            return f"its claim's writer (process {claim.group(1)} on this host) is gone"
         try:
             age = now - folder.lstat().st_mtime
         except OSError:

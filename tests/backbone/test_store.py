@@ -135,3 +135,20 @@ def test_the_last_run_is_the_newest_readable_record(tmp_path):
         time.sleep(0.002)  # records are named by the millisecond: one each, so "newest" is defined
     (tmp_path / "runs" / "9999-unreadable.json").write_text("{not json")  # sorts last, is skipped
     assert store.last_run() == store.runs()[-1] == {"k": 2}
+
+
+def test_a_writer_killed_while_claiming_its_staging_folder_leaves_debris_a_new_store_removes(tmp_path):
+    """SIGKILLed for real between making its staging folder and writing the lease in it: what is
+    left says whose it was, so the next store removes it at once (not after UNLEASED_AGE)."""
+    script = textwrap.dedent(f"""
+        import os, signal
+        import knoxel.store as st
+        st._write_lease = lambda folder: os.kill(os.getpid(), signal.SIGKILL)
+        st.claim_staging(st.Path({str(tmp_path)!r}))
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True)
+    assert proc.returncode == -9
+    left = [d.name for d in (tmp_path / ".staging").iterdir()]
+    assert len(left) == 1 and left[0].startswith(".claim-")  # never under the writer's own name unleased
+    Store(tmp_path)
+    assert not any((tmp_path / ".staging").iterdir())

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import random
+import re
 import shutil
 import signal
 import subprocess
@@ -42,6 +43,12 @@ def _own_staging_with_files(data: Path, pid: int) -> bool:
     except FileNotFoundError:
         pass
     return False
+
+
+def _writer(folder: Path) -> int | None:
+    """The process a staging folder is named after (``<pid>-...``, ``.claim-<pid>-...`` while claimed)."""
+    m = re.match(r"(?:\.claim-)?(\d+)-", folder.name)
+    return int(m.group(1)) if m else None
 
 
 def _kill_while_writing(data: Path, nth_commit: int, rng: random.Random) -> dict:
@@ -104,7 +111,7 @@ def test_rerun_after_kills_completes_and_everything_is_readable(killed):
         assert report.visible.get(name), f"no readable version of {name} after the rerun"
     # the killed writers' staging debris is gone (the store cleans dead writers' folders)
     dead = {a["pid"] for a in attempts}
-    assert not [d for d in staging_dirs(data) if int(d.name.split("-")[0]) in dead]
+    assert not [d for d in staging_dirs(data) if _writer(d) in dead]
     # what the CLI shows is what the last run used, and it reads
     shown = knoxel_cli("show", "keyframes", "--data", data, "--json")
     assert shown.returncode == 0, shown.stderr
