@@ -34,7 +34,7 @@ class Held:
     obj: str
     constraint: int
     width: float
-    in_hand: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    in_hand: tuple  # (position, quaternion)
 
 
 class Gripper:
