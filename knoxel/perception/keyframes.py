@@ -153,7 +153,7 @@ def object_speeds(frames: pd.DataFrame, params: KeyframeParams | None = None,
         step = frame_step(fd, params.target_fps)
         kept = _block_means(fd, step) if params.block_average and step > 1 else fd[fd["frame"] % step == 0]
         parts, smoothed = [], {}
-        demo_times = np.unique(kept["time"].to_numpy(float))
+        demo_times = _kept_clock(fd, step)
         for obj, fo in kept.groupby("object_id", sort=True):
             part, ps = _object_speeds(fo.sort_values("frame"), demo_times, params)
             parts.append(part.assign(demo=demo, object_id=obj))
@@ -169,6 +169,18 @@ def object_speeds(frames: pd.DataFrame, params: KeyframeParams | None = None,
     cols = list(Speeds.to_schema().columns)
     df = pd.concat(out, ignore_index=True) if out else pd.DataFrame(columns=cols)
     return Speeds.validate(df[cols])
+
+
+def _kept_clock(fd: pd.DataFrame, step: int) -> np.ndarray:
+    """Times of every kept frame of one demonstration, perceived or not: the camera's clock, from
+    the frames it delivered. A frame in which the camera perceived nothing has no row (the arm
+    over every object of the desk), yet an object seen again elsewhere after it moved through it."""
+    clock = fd.drop_duplicates("frame").sort_values("frame")
+    f, t = clock["frame"].to_numpy(float), clock["time"].to_numpy(float)
+    if len(f) == 0:
+        return t
+    kept = np.arange(np.ceil(f[0] / step) * step, f[-1] + 0.5, step)
+    return np.union1d(np.interp(kept, f, t), t[f % step == 0])
 
 
 def _segments(t: np.ndarray, gap_s: float) -> list[slice]:
@@ -286,7 +298,8 @@ def find_omus(speeds: pd.DataFrame, params: KeyframeParams | None = None) -> pd.
             else:  # moved along with a bigger manipulation: the key frame waits for it to settle
                 home["t_start"] = min(home["t_start"], c["t_start"])
                 home["t_end"] = max(home["t_end"], c["t_end"])
-        times = np.unique(sd["time"].to_numpy(float))
+        # the key frame is a frame the camera delivered (an unseen stretch's rows are not)
+        times = np.unique(sd.loc[sd["seen"].to_numpy(bool), "time"].to_numpy(float))
         accepted.sort(key=lambda a: a["t_start"])
         for k, a in enumerate(accepted):
             later = times[times > a["t_end"] + 1e-9]

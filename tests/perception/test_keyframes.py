@@ -51,6 +51,26 @@ def test_six_step_demo_omus_equal_steps(sigma, fps, seed):
     _check(true, steps, sigma, fps, seed)
 
 
+@pytest.mark.parametrize("sigma, fps", CAMERAS)
+def test_a_carry_in_which_the_camera_perceived_nothing_is_still_an_omu(sigma, fps):
+    """The arm over the desk hides every object from the grasp to the set-down: the frames of the
+    carry have no row at all, and each moved object is seen again only where it was put."""
+    true, steps = traffic_light_demo(fps=fps)
+    frames = add_noise(true, sigma, 3)
+    hidden = np.zeros(len(frames), dtype=bool)
+    for step in steps:  # from well before the carry began until just after the set-down
+        hidden |= ((frames["time"] > step.t_set_down - 2.5) & (frames["time"] < step.t_set_down + 0.3)).to_numpy()
+    omus, kfs = extract_keyframes(frames[~hidden].reset_index(drop=True))
+    assert list(omus["source_id"]) == [s.source for s in steps]
+    truth = true.set_index(["frame", "object_id"])
+    for omu, step in zip(omus.itertuples(), steps):
+        # the first frame in which the camera saw anything again, at most a kept frame (1/5 s) late
+        assert step.t_set_down + 0.3 <= omu.key_time <= step.t_set_down + 0.3 + 0.2 + 1e-6
+    for k in kfs.itertuples():
+        exact = truth.loc[(k.frame, k.object_id), ["x", "y", "z"]].to_numpy(float)
+        assert np.abs(np.array([k.x, k.y, k.z]) - exact).max() < 0.006, (k.keyframe, k.object_id)
+
+
 def test_several_demonstrations_in_one_table():
     a, sa = traffic_light_demo(fps=30, demo=0)
     b, sb = pallet_like_demo(fps=30, demo=1)
