@@ -239,16 +239,31 @@ def _cache_file() -> Path:
     return prefect_home() / CACHE
 
 
+_READ: dict[Path, tuple[tuple[int, int], dict]] = {}  # cache file -> (its stat when read, its entries)
+
+
 def _read_cache() -> dict:
+    """The remembered versions, parsed once per process while the file stays as it was read (a
+    stage asks twice, for its key and as it starts, and a run has a dozen stages)."""
+    path = _cache_file()
     try:
-        return json.loads(_cache_file().read_text())
+        st = path.stat()
+        stamp = (st.st_mtime_ns, st.st_size)
+        held = _READ.get(path)
+        if held is not None and held[0] == stamp:
+            return held[1]
+        cache = json.loads(path.read_text())
     except (OSError, ValueError):
         return {}
+    _READ[path] = (stamp, cache)
+    return cache
 
 
 def _remember(key: str, entry: dict) -> None:
     path = _cache_file()
-    cache = _read_cache()
+    # the entries of project copies since removed (a test's temporary folder) are dropped, so the
+    # file holds the checkouts that exist rather than every one there ever was
+    cache = {k: v for k, v in _read_cache().items() if Path(k.split("|", 1)[0]).is_dir()}
     cache[key] = entry
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
