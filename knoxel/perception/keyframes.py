@@ -386,8 +386,16 @@ def extract_keyframes(frames: pd.DataFrame, params: KeyframeParams | None = None
     """Frames -> (OMUs, key frames): ``object_speeds``, ``find_omus``, ``keyframe_positions``.
 
     ``objects`` (their extents) lets a pause in mid-air not end a manipulation."""
+    _, omus, keyframes = speeds_and_keyframes(frames, params, objects)
+    return omus, keyframes
+
+
+def speeds_and_keyframes(frames: pd.DataFrame, params: KeyframeParams | None = None,
+                         objects: pd.DataFrame | None = None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """``extract_keyframes`` with the speeds it found the OMUs in (schema ``Speeds``), for the figure."""
     frames = Frames.validate(frames)
     params = adapted(frames, params)
-    omus = find_omus(object_speeds(frames, params, objects), params)
-    return omus, keyframe_positions(frames, omus, params)
+    speeds = object_speeds(frames, params, objects)
+    omus = find_omus(speeds, params)
+    return speeds, omus, keyframe_positions(frames, omus, params)
 

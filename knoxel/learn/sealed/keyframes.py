@@ -7,10 +7,11 @@ from knoxel.blindfold import BlindContext
 
 def run(ctx: BlindContext) -> dict:
     from knoxel.figures.speeds import speed_figure
-    from knoxel.perception.keyframes import extract_keyframes, object_speeds
+    from knoxel.perception.keyframes import speeds_and_keyframes
 
     p = ctx.config.keyframes
     frames, objects = ctx.load("frames"), ctx.load("objects")
-    omus, keyframes = extract_keyframes(frames, p, objects)  # extents: a carry paused in mid-air is one OMU
-    figure = speed_figure(object_speeds(frames, p, objects), omus, p)
+    # extents: a carry paused in mid-air is one OMU
+    speeds, omus, keyframes = speeds_and_keyframes(frames, p, objects)
+    figure = speed_figure(speeds, omus, p)
     return {"omus": omus, "keyframes": keyframes, "speed_plot": figure}
