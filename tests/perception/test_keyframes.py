@@ -51,21 +51,35 @@ def test_six_step_demo_omus_equal_steps(sigma, fps, seed):
     _check(true, steps, sigma, fps, seed)
 
 
+def _motion_starts(true: pd.DataFrame, steps) -> list[float]:
+    """When each step's object starts to move, from its true trajectory."""
+    starts, after = [], -1.0
+    for step in steps:
+        o = true[true["object_id"] == step.source].sort_values("time")
+        moved = np.linalg.norm(np.diff(o[["x", "y", "z"]].to_numpy(float), axis=0), axis=1) > 0
+        t = o["time"].to_numpy(float)[1:]
+        starts.append(float(t[moved & (t > after)][0]))
+        after = step.t_set_down
+    return starts
+
+
 @pytest.mark.parametrize("sigma, fps", CAMERAS)
 def test_a_carry_in_which_the_camera_perceived_nothing_is_still_an_omu(sigma, fps):
     """The arm over the desk hides every object from the grasp to the set-down: the frames of the
     carry have no row at all, and each moved object is seen again only where it was put."""
     true, steps = traffic_light_demo(fps=fps)
     frames = add_noise(true, sigma, 3)
+    starts = _motion_starts(true, steps)
     hidden = np.zeros(len(frames), dtype=bool)
-    for step in steps:  # from well before the carry began until just after the set-down
-        hidden |= ((frames["time"] > step.t_set_down - 2.5) & (frames["time"] < step.t_set_down + 0.3)).to_numpy()
+    for step, start in zip(steps, starts):  # from before the object first moves until after its set-down
+        hidden |= ((frames["time"] > start - 0.3) & (frames["time"] < step.t_set_down + 0.3)).to_numpy()
     omus, kfs = extract_keyframes(frames[~hidden].reset_index(drop=True))
     assert list(omus["source_id"]) == [s.source for s in steps]
     truth = true.set_index(["frame", "object_id"])
-    for omu, step in zip(omus.itertuples(), steps):
+    for omu, step, start in zip(omus.itertuples(), steps, starts):
         # the first frame in which the camera saw anything again, at most a kept frame (1/5 s) late
         assert step.t_set_down + 0.3 <= omu.key_time <= step.t_set_down + 0.3 + 0.2 + 1e-6
+        assert omu.t_start <= start < omu.t_end < omu.key_time
     for k in kfs.itertuples():
         exact = truth.loc[(k.frame, k.object_id), ["x", "y", "z"]].to_numpy(float)
         assert np.abs(np.array([k.x, k.y, k.z]) - exact).max() < 0.006, (k.keyframe, k.object_id)
