@@ -34,8 +34,10 @@ _BEGAN = time.time()
 
 
 def pytest_sessionfinish(session):
-    """Stop the background server of the default home if this session started it; with
-    pytest-xdist, in the controlling process only, once every worker is done."""
+    """Stop the background server of the default home if this session started it and no command
+    uses it (a knoxel command run beside the suite in the same checkout may have found it: it is
+    left to the idle time set above); with pytest-xdist, in the controlling process only, once
+    every worker is done."""
     if hasattr(session.config, "workerinput"):
         return
     from knoxel.service.prefect_env import prefect_home
@@ -43,7 +45,7 @@ def pytest_sessionfinish(session):
     home = prefect_home()
     record = background_server.read_record(background_server.Files(home))
     if record is not None and record.started >= _BEGAN:
-        background_server.stop(home)
+        background_server.stop(home, unused_only=True)
 
 
 def pytest_collection_modifyitems(config, items):

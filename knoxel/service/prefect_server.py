@@ -317,14 +317,18 @@ def status(home: Path | None = None) -> tuple[Record | None, bool]:
     return record, healthy(record.url)
 
 
-def stop(home: Path | None = None) -> Record | None:
-    """Stop the server of ``home``; the record of the one stopped, None if none was running."""
+def stop(home: Path | None = None, unused_only: bool = False) -> Record | None:
+    """Stop the server of ``home``; the record of the one stopped, None if none was running.
+
+    ``unused_only``: only if no command holds it (decided under the start lock, so none can take
+    it meanwhile); one in use is left to its idle time. For clean-up that must not end a run it
+    did not start (a test session whose server a user's command in the same checkout found)."""
     files = Files(home or prefect_home())
     if not files.home.exists():
         return None
     with _locked(files.lock):
         record = read_record(files)
-        if record is None:
+        if record is None or (unused_only and in_use(files.home)):
             return None
         _end(record.pid)
         files.record.unlink(missing_ok=True)

@@ -144,6 +144,22 @@ def test_stops_when_idle_but_not_while_a_command_holds_it_even_after_sigkill(hom
     assert read_record(Files(Path(env["PREFECT_HOME"]))) is None
 
 
+def test_a_clean_up_stop_leaves_a_server_a_command_holds(home):
+    """What the test session's end does to the server it started: a knoxel command run beside
+    the suite in the same checkout found it and is using it, so it stays; once that ends, it goes."""
+    h, env = home
+    client = _client(env, 3600, idle=300)
+    server = _said(client)
+    try:
+        assert prefect_server.stop(h, unused_only=True) is None
+        assert _alive(server["pid"]) and _answers(server["url"]) and read_record(Files(h)).pid == server["pid"]
+    finally:
+        client.send_signal(signal.SIGKILL)
+        client.wait()
+    assert prefect_server.stop(h, unused_only=True).pid == server["pid"]
+    assert _wait_gone(server["pid"], 30) and read_record(Files(h)) is None
+
+
 def test_user_prefect_api_url_wins(home, monkeypatch):
     h, _ = home
     monkeypatch.setenv("PREFECT_API_URL", "http://127.0.0.1:9/api")
