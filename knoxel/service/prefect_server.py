@@ -39,6 +39,10 @@ from knoxel.service.prefect_env import prefect_home
 IDLE_ENV = "KNOXEL_SERVER_IDLE_TIMEOUT"
 DEFAULT_IDLE_TIMEOUT = 1800.0  # s without a command before the background server stops itself
 START_TIMEOUT = 180.0  # s a loaded 2-core machine may need for the server's first start (migrations)
+# s a server that some command is using may take to answer before it counts as hung. Ending it
+# ends that command's run ("Failed to reach API"): a sweep's two Dask workers can keep a 2-core
+# machine so busy that one health check of 3 s fails, so a server in use gets this long to answer.
+BUSY_GRACE = 60.0
 SUPERVISOR = "knoxel.service.prefect_supervisor"
 
 
@@ -204,10 +208,23 @@ def ensure(home: Path | None = None, idle: float | None = None) -> Record:
         return _ensure_locked(files, idle)
 
 
+def _answers_within(record: Record, seconds: float) -> bool:
+    """Whether the server answers a health check before ``seconds`` have passed."""
+    deadline = time.monotonic() + seconds
+    while is_supervisor(record.pid) and time.monotonic() < deadline:
+        if healthy(record.url, timeout=min(5.0, max(0.5, deadline - time.monotonic()))):
+            return True
+        time.sleep(0.5)
+    return False
+
+
 def _ensure_locked(files: Files, idle: float | None) -> Record:
     record = read_record(files)
-    if record is not None and is_supervisor(record.pid) and healthy(record.url):
-        return record
+    if record is not None and is_supervisor(record.pid):
+        if healthy(record.url):
+            return record
+        if in_use(files.home) and _answers_within(record, BUSY_GRACE):  # busy, not hung: its clients need it
+            return record
     if record is not None:
         _end(record.pid)
         files.record.unlink(missing_ok=True)

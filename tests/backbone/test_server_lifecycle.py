@@ -1,5 +1,5 @@
 """The background Prefect server's life cycle, with real processes: found, reused, replaced when
-dead or hung, stopped when idle (also after its client was SIGKILLed), one server for two
+dead or hung (but kept while it is in use and answers within the grace), stopped when idle (also after its client was SIGKILLed), one server for two
 commands started at once, and a user's PREFECT_API_URL winning over all of it.
 
 Each test has its own Prefect home; the fixture stops whatever server is left in it.
@@ -119,6 +119,48 @@ def test_a_hung_server_is_replaced(home):
     finally:
         if _alive(hung.pid):
             os.kill(hung.pid, signal.SIGKILL)
+
+
+def test_a_server_in_use_that_answers_late_is_kept(home):
+    """A command using the server must not lose it because the machine was too busy for one
+    health check: a stopped server (no answer at all) that resumes within the grace is kept."""
+    import threading
+
+    h, env = home
+    client = _client(env, 3600, idle=300)
+    server = _said(client)
+    os.kill(server["pid"], signal.SIGSTOP)
+    resume = threading.Timer(6.0, os.kill, (server["pid"], signal.SIGCONT))  # longer than one 3 s check
+    started = time.monotonic()
+    resume.start()
+    try:
+        found = ensure(h)
+        assert time.monotonic() - started >= 5.5  # it waited for the answer
+        assert found.pid == server["pid"] and _answers(server["url"]) and _alive(server["pid"])
+    finally:
+        resume.cancel()
+        os.kill(server["pid"], signal.SIGCONT)
+        client.send_signal(signal.SIGKILL)
+        client.wait()
+
+
+def test_a_server_in_use_that_never_answers_is_replaced_after_the_grace(home, monkeypatch):
+    h, env = home
+    monkeypatch.setattr(prefect_server, "BUSY_GRACE", 4.0)
+    client = _client(env, 3600, idle=300)
+    hung = _said(client)
+    os.kill(hung["pid"], signal.SIGSTOP)
+    try:
+        started = time.monotonic()
+        fresh = ensure(h)
+        assert time.monotonic() - started >= 4.0
+        assert fresh.pid != hung["pid"] and _answers(fresh.url)
+        assert _wait_gone(hung["pid"], 30)
+    finally:
+        if _alive(hung["pid"]):
+            os.kill(hung["pid"], signal.SIGKILL)
+        client.send_signal(signal.SIGKILL)
+        client.wait()
 
 
 def test_two_commands_started_at_once_share_one_server(home):
