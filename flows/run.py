@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import threading
+from importlib import import_module
+
 from prefect import flow
 
 from knoxel.service import orchestrator
@@ -11,6 +14,7 @@ from knoxel.flows.publish import publish_run, run_summary
 from knoxel.learn.sealed.runner import learner
 from knoxel.store import ArtifactRef
 from knoxel.tasks import ORDER, STAGES, RunSpec
+from knoxel.tasks._code import module_closure
 
 
 def _finish(trace: Trace, summary=None, error: BaseException | None = None) -> Trace:
@@ -50,6 +54,29 @@ def stored_before(store, start: str) -> dict[str, ArtifactRef]:
 
 
 LAST_SEALED = [n for n in ORDER if STAGES[n].sealed][-1]
+AFTER_LEARNING = ORDER[ORDER.index(LAST_SEALED) + 1:]
+
+
+def _import(modules: list[str]) -> None:
+    for name in modules:
+        try:
+            import_module(name)
+        except Exception:  # noqa: BLE001 - the stage that needs it imports it again and says why
+            pass
+
+
+def import_ahead() -> threading.Thread:
+    """Import the code of the stages after learning on a thread of its own, and return it.
+
+    Called when the sealed learner starts (a learning stage really runs): while it computes,
+    this process only waits on its pipe, so the imports (unified-planning and the planning code,
+    2.2 s, most of the domain stage's time) take a core that would be idle. The modules are the
+    stages' own import closures (``tasks._code``); a run whose learning is all cached imports
+    nothing ahead."""
+    modules = sorted(set().union(*(module_closure(STAGES[n].code_module) for n in AFTER_LEARNING)))
+    thread = threading.Thread(target=_import, args=(modules,), name="knoxel-import-ahead", daemon=True)
+    thread.start()
+    return thread
 
 
 # How the body of the last flow run in this process ended, (trace, error): what the work did,
@@ -66,7 +93,8 @@ def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Tr
     trace = Trace(spec, pinned=pinned, until=until, start=start)
     error: BaseException | None = None
     # gc removes nothing while this runs (knoxel.store.retention); the learning stages share one sealed child
-    with spec.store.in_use(), learner() as sealed:
+    plans = until not in ORDER or ORDER.index(until) > ORDER.index(LAST_SEALED)  # the planning stages run
+    with spec.store.in_use(), learner(on_start=import_ahead if plans else None) as sealed:
         try:
             for name in ORDER:  # the order derived from the stages' declarations
                 trace.step(name)

@@ -132,6 +132,11 @@ class Stage:
     module: str = ""  # the module declaring the stage, when not its run's: its code version covers both
 
     @property
+    def code_module(self) -> str:
+        """The module whose import closure is the stage's code (``tasks._code``)."""
+        return self.module or self.run.__module__
+
+    @property
     def blind(self) -> bool:
         """A stage that neither drives the simulator nor evaluates: it learns, plans, or writes PDDL."""
         return not (self.reads_scenario or self.reads_truth)
@@ -162,7 +167,7 @@ class Stage:
         """A hash of every project module the stage's module can execute and of the package
         data those modules declare (``tasks._code``); ``root`` is the folder holding the
         project's packages (default: this one)."""
-        return code_version(self.module or self.run.__module__, root)
+        return code_version(self.code_module, root)
 
     def cache_key(self, spec: RunSpec | None, inputs: dict[str, ArtifactRef], params: dict[str, Any],
                   root: Path | None = None) -> str:

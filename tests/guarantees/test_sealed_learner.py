@@ -148,7 +148,8 @@ def test_the_real_learning_stages_run_in_one_sealed_child(run_spec):
 
     refs = _refs(run_spec, ("frames", "objects"))
     hide = (run_spec.data_dir, run_spec.scenario_path)
-    with learner() as child:
+    started = []  # the flow's hook (it imports the planning code meanwhile): once, when the child starts
+    with learner(on_start=lambda: started.append(os.getpid())) as child:
         before = child.run("tests.guarantees.sealed_probes:report", "report", {}, {}, {}, hide)
         for name in LEARNING:
             outputs, ran = execute_stage(STAGES[name], run_spec, {i: refs[i] for i in STAGES[name].inputs})
@@ -156,6 +157,7 @@ def test_the_real_learning_stages_run_in_one_sealed_child(run_spec):
             refs.update(outputs)
         after = child.run("tests.guarantees.sealed_probes:report", "report", {}, {}, {}, hide)
     assert before["pid"] == after["pid"] != os.getpid()  # one child for the five stages, not this process
+    assert started == [os.getpid()]
     assert {"knoxel.perception.keyframes", "knoxel.perception.knoxels", "knoxel.learn.stages", "knoxel.learn.grounding"} <= set(after["modules"])
     assert not [m for m in after["modules"] if _forbidden(m) or m.split(".")[0] == "prefect"]
     assert after["argv"] == after["orig_argv"] == ["knoxel-learner"]
@@ -197,9 +199,11 @@ def test_a_cached_learning_stage_spawns_no_child(run_spec):
     refs = _refs(run_spec, ("frames", "objects"))
     inputs = {i: refs[i] for i in STAGES["keyframes"].inputs}
     execute_stage(STAGES["keyframes"], run_spec, inputs)
-    with runner.learner() as child:
+    started = []
+    with runner.learner(on_start=lambda: started.append(1)) as child:
         _, ran = execute_stage(STAGES["keyframes"], run_spec, inputs)
         assert not ran and child._child is None
+    assert started == []  # nothing is imported ahead for planning a cached learner never started
 
 
 # ------------------------------------------------------------------ the five ways out, planted

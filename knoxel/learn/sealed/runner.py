@@ -19,7 +19,7 @@ import sys
 import threading
 from contextvars import ContextVar
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 # -P: the folder the pipeline runs in is not put on the child's sys.path (it gets the parent's own)
 COMMAND = (sys.executable, "-P", "-m", "knoxel.learn.sealed")
@@ -34,9 +34,11 @@ def _naming(places: tuple[str, ...]) -> tuple[str, ...]:
 class Learner:
     """A sealed child process, started on first use and kept for the stages that follow."""
 
-    def __init__(self) -> None:
+    def __init__(self, on_start: Callable[[], None] | None = None) -> None:
+        """``on_start``: called once, when a stage first needs the child (a learning stage really runs)."""
         self._child: subprocess.Popen | None = None
         self._lock = threading.Lock()
+        self._on_start = on_start
 
     def _start(self) -> subprocess.Popen:
         child = subprocess.Popen(COMMAND, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
@@ -49,6 +51,8 @@ class Learner:
         with self._lock:  # one call at a time on the one pipe
             if self._child is None:
                 self._child = self._start()
+                if self._on_start is not None:
+                    self._on_start()
             child = self._child
             try:
                 child.stdin.write(pickle.dumps((target, stage, params, handed, tables, _naming(hide))))
@@ -80,9 +84,10 @@ _CURRENT: ContextVar[Learner | None] = ContextVar("knoxel_sealed_learner", defau
 
 
 @contextlib.contextmanager
-def learner() -> Iterator[Learner]:
-    """One sealed learner for the stages run inside the block; its process ends with it."""
-    one = Learner()
+def learner(on_start: Callable[[], None] | None = None) -> Iterator[Learner]:
+    """One sealed learner for the stages run inside the block; its process ends with it.
+    ``on_start`` as for ``Learner``."""
+    one = Learner(on_start)
     token = _CURRENT.set(one)
     try:
         yield one
