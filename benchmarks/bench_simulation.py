@@ -38,7 +38,9 @@ from tests.execution.plans import EXP1_CONCEPTS, EXP2_CONCEPTS, RealReplanner  #
 CONCEPTS = {"experiment1": EXP1_CONCEPTS, "experiment2": EXP2_CONCEPTS}  # what the learner learns from them
 TARGETS = {"execution": 30.0, "demonstrations": 20.0}  # issue 13: x realtime, experiment 2
 MAX_RATIO = 1.5  # issue 13: full / bare wall time
-MAKE_DEMO = 35.0  # issue 13: s wall, `make demo` after set-up
+# issue 19: s wall, `make demo` after set-up, with the measured camera and the physical grasp (issue
+# 13's 35 s was for the oracle camera and the welded grasp)
+MAKE_DEMO = 45.0
 KNOXEL = ROOT / ".venv" / "bin" / "knoxel"
 
 
