@@ -94,12 +94,15 @@ def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Tr
     error: BaseException | None = None
     # gc removes nothing while this runs (knoxel.store.retention); the learning stages share one sealed child
     plans = until not in ORDER or ORDER.index(until) > ORDER.index(LAST_SEALED)  # the planning stages run
-    with spec.store.in_use(), learner(on_start=import_ahead if plans else None) as sealed:
+    ahead: list = []
+    with spec.store.in_use(), learner(on_start=(lambda: ahead.append(import_ahead())) if plans else None) as sealed:
         try:
             for name in ORDER:  # the order derived from the stages' declarations
                 trace.step(name)
                 if name == LAST_SEALED:
                     sealed.close()  # its process is not kept through planning and execution
+                    for thread in ahead:  # done before a stage here imports anything: no two threads import at once
+                        thread.join()
         except BaseException as e:
             error = e
             raise
