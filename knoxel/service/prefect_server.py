@@ -8,7 +8,8 @@ Files in Prefect's home (``prefect_env.prefect_home()``):
 
 - ``server.json``: pid, port, API URL and idle time of the running server;
 - ``server.lock``: held exclusively while a command finds, starts or stops the server, so two
-  commands started at once start one server, and the server cannot withdraw meanwhile;
+  commands started at once start one server, and the server cannot withdraw meanwhile (also
+  while a server that another command is using is given ``BUSY_GRACE`` to answer);
 - ``server.clients``: held shared by every command that uses the server; the server stops
   itself only when it can take it exclusively (the kernel drops a killed command's hold);
 - ``server.last_use``: touched when a command starts and ends using the server;
@@ -28,6 +29,7 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.error
 import urllib.request
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
@@ -141,11 +143,20 @@ def is_supervisor(pid: int) -> bool:
 
 
 def healthy(url: str, timeout: float = 3.0) -> bool:
+    return _health(url, timeout) == "ok"
+
+
+def _health(url: str, timeout: float) -> str:
+    """"ok"; "refused" (nothing listens on its port: the API is gone); or "no answer"."""
     try:
         with urllib.request.urlopen(f"{url}/health", timeout=timeout) as r:
-            return r.status == 200
+            return "ok" if r.status == 200 else "no answer"
+    except urllib.error.URLError as e:
+        return "refused" if isinstance(e.reason, ConnectionRefusedError) else "no answer"
+    except ConnectionRefusedError:
+        return "refused"
     except (OSError, ValueError):
-        return False
+        return "no answer"
 
 
 def _free_port() -> int:
@@ -201,7 +212,8 @@ def _start(files: Files, idle: float) -> Record:
 
 
 def ensure(home: Path | None = None, idle: float | None = None) -> Record:
-    """The running, healthy server of ``home``; started (or replaced, if dead or unhealthy) if need be."""
+    """The running, healthy server of ``home``; started (or replaced, if dead or unhealthy) if need be.
+    One that another command is using and that does not answer gets ``BUSY_GRACE`` first."""
     files = Files(home or prefect_home())
     files.home.mkdir(parents=True, exist_ok=True)
     with _locked(files.lock):
@@ -209,13 +221,29 @@ def ensure(home: Path | None = None, idle: float | None = None) -> Record:
 
 
 def _answers_within(record: Record, seconds: float) -> bool:
-    """Whether the server answers a health check before ``seconds`` have passed."""
+    """Whether the server answers a health check before ``seconds`` have passed; False at once when
+    its port refuses the connection (its API is gone, not slow)."""
     deadline = time.monotonic() + seconds
     while is_supervisor(record.pid) and time.monotonic() < deadline:
-        if healthy(record.url, timeout=min(5.0, max(0.5, deadline - time.monotonic()))):
-            return True
+        health = _health(record.url, timeout=min(5.0, max(0.5, deadline - time.monotonic())))
+        if health != "no answer":
+            return health == "ok"
         time.sleep(0.5)
     return False
+
+
+def _others_hold(files: Files) -> bool:
+    """Whether a command other than this process holds the server (``server.clients``). This
+    process's own holds (earlier ``connect`` calls) are not: they are let go for the test and
+    taken again, which is safe under ``server.lock`` (the server withdraws only with both)."""
+    own = [fd for fd in _held if isinstance(fd, int)]
+    for fd in own:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+    try:
+        return in_use(files.home)
+    finally:
+        for fd in own:
+            fcntl.flock(fd, fcntl.LOCK_SH)
 
 
 def _ensure_locked(files: Files, idle: float | None) -> Record:
@@ -223,7 +251,7 @@ def _ensure_locked(files: Files, idle: float | None) -> Record:
     if record is not None and is_supervisor(record.pid):
         if healthy(record.url):
             return record
-        if in_use(files.home) and _answers_within(record, BUSY_GRACE):  # busy, not hung: its clients need it
+        if _others_hold(files) and _answers_within(record, BUSY_GRACE):  # busy, not hung: its clients need it
             return record
     if record is not None:
         _end(record.pid)

@@ -144,16 +144,29 @@ def test_a_server_in_use_that_answers_late_is_kept(home):
         client.wait()
 
 
+def _ending_times(monkeypatch) -> list[float]:
+    """When ``prefect_server._end`` is called (it still ends the server): a record, not a stand-in."""
+    times, end = [], prefect_server._end
+
+    def recorded(pid, *args, **kwargs):
+        times.append(time.monotonic())
+        return end(pid, *args, **kwargs)
+
+    monkeypatch.setattr(prefect_server, "_end", recorded)
+    return times
+
+
 def test_a_server_in_use_that_never_answers_is_replaced_after_the_grace(home, monkeypatch):
     h, env = home
     monkeypatch.setattr(prefect_server, "BUSY_GRACE", 4.0)
+    ended = _ending_times(monkeypatch)
     client = _client(env, 3600, idle=300)
     hung = _said(client)
     os.kill(hung["pid"], signal.SIGSTOP)
     try:
         started = time.monotonic()
         fresh = ensure(h)
-        assert time.monotonic() - started >= 4.0
+        assert ended and ended[0] - started >= 3.0 + 4.0  # a failed 3 s check, then the whole grace
         assert fresh.pid != hung["pid"] and _answers(fresh.url)
         assert _wait_gone(hung["pid"], 30)
     finally:
@@ -161,6 +174,31 @@ def test_a_server_in_use_that_never_answers_is_replaced_after_the_grace(home, mo
             os.kill(hung["pid"], signal.SIGKILL)
         client.send_signal(signal.SIGKILL)
         client.wait()
+
+
+def test_this_process_s_own_hold_does_not_delay_replacing_a_hung_server(home, monkeypatch):
+    """A process that connected before (a notebook's second run, `knoxel demo --jobs 1`) holds the
+    server itself: that hold is not another command's, and a hung server is replaced at once."""
+    import fcntl
+
+    h, _ = home
+    hung = ensure(h, idle=300)
+    fd = os.open(Files(h).clients, os.O_RDWR | os.O_CREAT, 0o644)
+    fcntl.flock(fd, fcntl.LOCK_SH)  # what connect() keeps
+    monkeypatch.setattr(prefect_server, "_held", [fd])
+    monkeypatch.setattr(prefect_server, "BUSY_GRACE", 30.0)
+    ended = _ending_times(monkeypatch)
+    os.kill(hung.pid, signal.SIGSTOP)
+    try:
+        started = time.monotonic()
+        fresh = ensure(h)
+        assert ended and ended[0] - started < 3.0 + 15.0  # not the 30 s grace
+        assert fresh.pid != hung.pid and _answers(fresh.url)
+        assert prefect_server.try_exclusive(Files(h).clients) is None  # its hold was taken again
+    finally:
+        os.close(fd)
+        if _alive(hung.pid):
+            os.kill(hung.pid, signal.SIGKILL)
 
 
 def test_two_commands_started_at_once_share_one_server(home):
