@@ -57,7 +57,11 @@ LAST_SEALED = [n for n in ORDER if STAGES[n].sealed][-1]
 AFTER_LEARNING = ORDER[ORDER.index(LAST_SEALED) + 1:]
 
 
-def _import(modules: list[str]) -> None:
+def _import_after_learning() -> None:
+    try:
+        modules = sorted(set().union(*(module_closure(STAGES[n].code_module) for n in AFTER_LEARNING)))
+    except Exception:  # noqa: BLE001 - only a head start: the stages import what they need themselves
+        return
     for name in modules:
         try:
             import_module(name)
@@ -66,17 +70,24 @@ def _import(modules: list[str]) -> None:
 
 
 def import_ahead() -> threading.Thread:
-    """Import the code of the stages after learning on a thread of its own, and return it.
+    """Import the code of the stages after learning (planning and execution: unified-planning's
+    import alone is 1.2-1.5 s of the domain stage) on a thread of its own, and return it.
 
-    Called when the sealed learner starts (a learning stage really runs): while it computes,
-    this process only waits on its pipe, so the imports (unified-planning and the planning code,
-    2.2 s, most of the domain stage's time) take a core that would be idle. The modules are the
-    stages' own import closures (``tasks._code``); a run whose learning is all cached imports
-    nothing ahead."""
-    modules = sorted(set().union(*(module_closure(STAGES[n].code_module) for n in AFTER_LEARNING)))
-    thread = threading.Thread(target=_import, args=(modules,), name="knoxel-import-ahead", daemon=True)
+    Called when the sealed learner's process starts (a learning stage really runs): while that
+    process computes, this one mostly waits on its pipe, so the imports take a core that would be
+    idle. The modules are the stages' own import closures (``tasks._code``), found on the thread
+    too; a run whose learning is all cached imports nothing ahead."""
+    thread = threading.Thread(target=_import_after_learning, name="knoxel-import-ahead", daemon=True)
     thread.start()
     return thread
+
+
+def _join(threads: list[threading.Thread]) -> None:
+    """Wait for the imports ahead before this thread's stages import their own code: the two would
+    otherwise import the same modules at once, and in an import cycle one can find the other's
+    module half made."""
+    for thread in threads:
+        thread.join()
 
 
 # How the body of the last flow run in this process ended, (trace, error): what the work did,
@@ -101,12 +112,13 @@ def run(spec: RunSpec, until: str | None = None, start: str | None = None) -> Tr
                 trace.step(name)
                 if name == LAST_SEALED:
                     sealed.close()  # its process is not kept through planning and execution
-                    for thread in ahead:  # done before a stage here imports anything: no two threads import at once
-                        thread.join()
+                    _join(ahead)
         except BaseException as e:
             error = e
             raise
         finally:
+            if error is None or isinstance(error, Exception):  # not on Ctrl-C: that stops at once
+                _join(ahead)  # a failed stage: its summary and record import too
             summary = run_summary(trace)  # never raises: None after a warning
             _finish(trace, summary, error)
             if summary is not None and not orchestrator.lost():

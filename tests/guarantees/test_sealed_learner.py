@@ -244,3 +244,32 @@ def test_a_stage_that_removes_the_import_guard_still_cannot_import_the_simulator
 
     with pytest.raises(ImportError, match="may not import knoxel.sim"):
         run_sealed("tests.guarantees.sealed_probes:via_simulator_unguarded", "keyframes", {}, {}, {})
+
+
+# ------------------------------------------------------------------ the planning code imported ahead
+@pytest.mark.slow  # two real flow runs of the learning stages
+@pytest.mark.parametrize("until, ahead", [("domain", 1), ("concepts", 0)])
+def test_the_flow_imports_the_planning_code_ahead_only_for_a_run_that_plans(until, ahead, run_spec, prefect_server,
+                                                                          monkeypatch):
+    """When a learning stage really runs, flow ``run`` starts importing the later stages' code on a
+    thread (``import_ahead``) and waits for it before they run; a run that stops at learning does not."""
+    from knoxel.flows import run as flow_module
+
+    started, joined = [], []
+    real = flow_module.import_ahead
+
+    def recorded():
+        thread = real()
+        started.append(thread)
+        return thread
+
+    real_join = flow_module._join
+    monkeypatch.setattr(flow_module, "import_ahead", recorded)
+    monkeypatch.setattr(flow_module, "_join", lambda threads: (real_join(threads), joined.append(
+        [t.is_alive() for t in threads])))
+    trace = flow_module.run(run_spec, until=until, start="keyframes")
+    assert {r.stage: r.state for r in trace.results}["concepts"] == "Completed"
+    assert len(started) == ahead
+    if ahead:
+        assert joined and joined[0] == [False]  # done before the first stage after learning
+        assert {"unified_planning", "knoxel.planning.planners"} <= set(sys.modules)

@@ -35,7 +35,8 @@ class Learner:
     """A sealed child process, started on first use and kept for the stages that follow."""
 
     def __init__(self, on_start: Callable[[], None] | None = None) -> None:
-        """``on_start``: called once, when a stage first needs the child (a learning stage really runs)."""
+        """``on_start``: called each time the child is started, i.e. when a stage first needs it (a
+        learning stage really runs), and again after ``close`` if another stage does."""
         self._child: subprocess.Popen | None = None
         self._lock = threading.Lock()
         self._on_start = on_start
