@@ -151,10 +151,8 @@ def _health(url: str, timeout: float) -> str:
     try:
         with urllib.request.urlopen(f"{url}/health", timeout=timeout) as r:
             return "ok" if r.status == 200 else "no answer"
-    except urllib.error.URLError as e:
+    except urllib.error.URLError as e:  # urlopen wraps a refused connection in one
         return "refused" if isinstance(e.reason, ConnectionRefusedError) else "no answer"
-    except ConnectionRefusedError:
-        return "refused"
     except (OSError, ValueError):
         return "no answer"
 
