@@ -385,7 +385,7 @@ class World:
         """End the recording; return it as a schemas.TruePoses table."""
         rec, self._recording = self._recording, None
         cols = ["demo", "frame", "time", "object_id", "x", "y", "z", "yaw"]
-        self.recorded_states = pd.DataFrame(rec.states if rec is not None else [], columns=STATE_COLUMNS[1:])
+        self.recorded_states = _states_frame(rec.states if rec is not None else [])
         self.recorded_states.insert(0, "demo", demo)
         if rec is None:
             return pd.DataFrame(columns=cols)
@@ -402,7 +402,7 @@ class World:
     def stop_state_log(self) -> pd.DataFrame:
         """End the state log; schemas.ReproductionStates rows."""
         log, self._state_log = self._state_log, None
-        return pd.DataFrame(log.states if log is not None else [], columns=STATE_COLUMNS[1:])
+        return _states_frame(log.states if log is not None else [])
 
     def _log_states(self, log: _Recording) -> None:
         t = round(self.time - log.t0, 9)
@@ -431,7 +431,11 @@ class World:
         return named
 
     def body_states(self) -> list[tuple]:
-        """(name, x, y, z, qx, qy, qz, qw, joint positions) of every movable body, as pybullet has it now."""
+        """(name, x, y, z, qx, qy, qz, qw, joint positions) of every movable body, as pybullet has it now.
+
+        All tuples: a recording keeps ~10^5 of them, and a tuple of numbers and strings is dropped
+        from the garbage collector's lists, while a list is traversed by every full collection
+        (they took 15 % of a stage); ``_states_frame`` makes the joints lists again."""
         cid = self.client
         if self.robot is not None:
             self.robot.sync()
@@ -442,7 +446,7 @@ class World:
         out = []
         for name, body, joints in self._movable[1]:
             pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-            q = [float(s[0]) for s in p.getJointStates(body, joints, physicsClientId=cid)] if len(joints) else []
+            q = tuple(float(s[0]) for s in p.getJointStates(body, joints, physicsClientId=cid)) if len(joints) else ()
             out.append((name, *pos, *orn, q))
         return out
 
@@ -618,6 +622,13 @@ class World:
                 c = np.median(px, axis=0) if n >= self.params.min_pixels else px.mean(axis=0)
                 best[oid] = (n, tuple(float(v) for v in np.clip(c, 0, 1)))
         return {k: v[1] for k, v in best.items()}
+
+
+def _states_frame(states: list[tuple]) -> pd.DataFrame:
+    """``body_states`` rows (after their frame and time) as a table, the joints as lists (schemas.BodyStates)."""
+    df = pd.DataFrame(states, columns=STATE_COLUMNS[1:])
+    df["joints"] = [list(q) for q in df["joints"]]
+    return df
 
 
 def properties_rows(world: World, colours: dict[str, tuple[float, float, float]]) -> list[dict]:
