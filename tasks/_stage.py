@@ -20,11 +20,9 @@ again, and Prefect reports it as Cached; Prefect itself caches nothing (``NO_CAC
 
 from __future__ import annotations
 
-import gc
 import hashlib
 import json
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -32,6 +30,7 @@ from typing import Any, Callable
 
 from pydantic import BaseModel, ConfigDict
 
+from knoxel._gc import older_objects_frozen
 from knoxel.config import Config, load_config
 from knoxel.config_view import ConfigView, SectionView, UndeclaredParameter  # noqa: F401  (re-exported)
 from knoxel.errors import InputError
@@ -217,7 +216,7 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
             raise PermissionError(f"stage {stage.name} may not read evaluation-only {name}")
     code = stage.code_version()  # the code as it was when the stage started
     started = time.time()
-    with _old_objects_frozen():
+    with older_objects_frozen():  # knoxel._gc: full collections skip Prefect's and the imports' objects
         outputs = _run_sealed(stage, spec, params, inputs) if stage.sealed else stage.run(ctx)
     notes = {} if stage.blind else ctx.notes  # only a seeing stage (the simulator) reports facts of its run
     manifest = {
@@ -231,21 +230,6 @@ def execute_stage(stage: Stage, spec: RunSpec, inputs: dict[str, ArtifactRef]) -
         **({"notes": notes} if notes else {}),
     }
     return store.commit(stage.name, outputs, manifest, expected=stage.outputs), True
-
-
-@contextmanager
-def _old_objects_frozen():
-    """While a stage runs, the garbage collector's full collections skip what existed before it.
-
-    Every full collection traverses every tracked object, and before a stage runs those are
-    mostly Prefect's, pandas' and pydantic's modules and models (~10^6 objects): they took 10-15 %
-    of the simulator's stages. Frozen objects are still freed by their reference counts; what
-    became cyclic garbage meanwhile is collected once they are unfrozen."""
-    gc.freeze()
-    try:
-        yield
-    finally:
-        gc.unfreeze()
 
 
 def _run_sealed(stage: Stage, spec: RunSpec, params: dict[str, Any], inputs: dict[str, ArtifactRef]) -> dict[str, Any]:

@@ -148,7 +148,9 @@ def connect() -> None:
     """The shared background Prefect server (or the user's PREFECT_API_URL), once the input is known good."""
     from knoxel.progress import busy
 
-    with busy("connecting to the Prefect server"):  # its first start takes seconds, Prefect's import too
+    from knoxel._gc import paused_for_imports
+
+    with busy("connecting to the Prefect server"), paused_for_imports():  # its first start takes seconds, Prefect's import too
         from knoxel.service.prefect_server import connect
 
         connect()

@@ -12,6 +12,7 @@ drops a dead command's lock, and the idle time then runs out.
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import threading
@@ -66,6 +67,9 @@ def main(argv=None) -> int:
     # port (4200), not this server's, and shows "Can't connect to Server API".
     os.environ["PREFECT_UI_API_URL"] = f"http://127.0.0.1:{args.port}/api"
     files = Files(args.home)
+    # knoxel._gc: no collection while Prefect's server is imported and started (a third of its CPU
+    # went to full passes over objects that live as long as it does); once it serves they are frozen
+    gc.disable()
 
     import uvicorn
 
@@ -75,6 +79,10 @@ def main(argv=None) -> int:
     period = max(0.2, min(5.0, args.idle / 4))
 
     def watchdog() -> None:
+        while not (server.started or server.should_exit):
+            time.sleep(0.05)
+        gc.freeze()
+        gc.enable()
         while not server.should_exit:
             time.sleep(period)
             if _withdraw(files, args.idle):

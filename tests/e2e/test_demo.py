@@ -12,6 +12,7 @@ import re
 import signal
 import subprocess
 import time
+import urllib.request
 from pathlib import Path
 
 import pytest
@@ -77,6 +78,7 @@ def test_demo_runs_side_by_side_and_reports_each_in_the_order_given(tmp_path):
     try:
         side = _demo(good, bad, good, "--data", data, "--jobs", "2", env=env)
         status = subprocess.run([str(BIN / "knoxel"), "server", "status"], env=env, capture_output=True, text=True)
+        recorded = _task_runs(re.search(r"API (http://\S+/api)", status.stdout).group(1)) if status.returncode == 0 else []
         # One at a time in the command's own process (everything now cached) says the same.
         one = _demo(good, bad, good, "--data", data, "--jobs", "1", env=env)
     finally:
@@ -108,6 +110,31 @@ def test_demo_runs_side_by_side_and_reports_each_in_the_order_given(tmp_path):
 
     assert one.returncode == 1 and "side by side" not in one.stdout
     assert _summaries(one.stdout) == _summaries(out) and len(_summaries(out)) > 10
+
+    # Prefect's server has every stage of the side-by-side runs as its run record says it ended: a
+    # worker process ends without the interpreter's teardown, but not before Prefect sent its records.
+    said = sorted((name, stage["stage"], stage["state"]) for name in ("experiment1", "no-green")
+                  for path in sorted((data / name / "runs").glob("*.json"))[: 2 if name == "experiment1" else 1]
+                  for stage in json.loads(path.read_text())["stages"] if stage["state"] != "Skipped")
+    assert recorded == said
+
+
+def _task_runs(api: str, wait: float = 60.0) -> list[tuple[str, str, str]]:
+    """(scenario, task, state) of every task run on the server, once none is still pending or running
+    (the server records them from Prefect's events, a moment after they were sent)."""
+    def post(path: str) -> list[dict]:
+        req = urllib.request.Request(f"{api}/{path}", data=b"{}", headers={"content-type": "application/json"})
+        with urllib.request.urlopen(req, timeout=30) as r:
+            return json.loads(r.read())
+
+    deadline = time.time() + wait
+    while True:
+        flows = {f["id"]: f["name"].removesuffix("-seed1") for f in post("flow_runs/filter")}
+        tasks = post("task_runs/filter")
+        final = all(t["state_type"] in ("COMPLETED", "FAILED") for t in tasks)
+        if final or time.time() > deadline:
+            return sorted((flows.get(t["flow_run_id"], "?"), t["name"], t["state_name"]) for t in tasks)
+        time.sleep(1)
 
 
 def _holder(lock: Path) -> int | None:

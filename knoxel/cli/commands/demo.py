@@ -50,9 +50,10 @@ def cores() -> int:
 
 def _run(spec) -> Finished:
     from knoxel.cli import connect
+
+    connect()  # imports the flow too, with the garbage collector paused (knoxel._gc)
     from knoxel.flows.run import run as run_flow
 
-    connect()
     started = time.time()
     trace = run_flow(spec)
     return Finished(refs=trace.refs, results=trace.results, seconds=time.time() - started)
@@ -84,6 +85,24 @@ def _child(spec, conn) -> None:
         conn.send(_outcome(spec))
     finally:
         conn.close()
+    _end_now()
+
+
+def _end_now() -> None:
+    """End the worker once its outcome is sent. Its exit handlers run, as at any exit (Prefect's send
+    the records they still hold); the interpreter's teardown does not: freeing the run's objects one
+    by one took 1.5 s, and the command waits for the process to end before it reports the run.
+    (Only Prefect's daemon threads are left by then; with another thread alive, it ends the usual way.)"""
+    import atexit
+    import sys
+    import threading
+
+    if any(t.is_alive() and not t.daemon and t is not threading.current_thread() for t in threading.enumerate()):
+        return
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def _tell(conn, message: Started) -> None:

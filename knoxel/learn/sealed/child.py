@@ -6,6 +6,7 @@ import pickle
 from importlib import import_module
 from typing import Any
 
+from knoxel._gc import older_objects_frozen, paused_for_imports
 from knoxel.blindfold import BlindContext, blind_loader
 from knoxel.config_view import HandedConfig
 from knoxel.learn.sealed.guard import drop_env
@@ -33,9 +34,11 @@ def run_stage(target: str, stage: str, params: dict[str, Any], handed: dict[str,
     drop_env(env_names)
     module, _, function = target.partition(":")
     try:
-        code = getattr(import_module(module), function)
+        with paused_for_imports():
+            code = getattr(import_module(module), function)
         ctx = BlindContext(stage, params, HandedConfig(stage, handed), blind_loader(stage, tables, set(), _same))
-        return code(ctx)
+        with older_objects_frozen():
+            return code(ctx)
     except BaseException as error:  # noqa: BLE001 - re-raised as itself whenever it can travel
         if _travels(error):
             raise
