@@ -2,8 +2,8 @@
 
 A full collection walks every tracked object. Importing Prefect (or its server), pandas and
 pydantic makes ~10^6 of them, none of them garbage: collections during those imports took a
-quarter to a third of their CPU, and later full passes over them 10-15 % of the simulator's
-stages. ``gc.freeze`` moves them out of every later pass; frozen objects are still freed by their
+quarter of their CPU, and later full passes over them 6-13 % of the simulator's stages (execute
+the most). ``gc.freeze`` moves them out of every later pass; frozen objects are still freed by their
 reference counts, and cyclic garbage among them waits until they are unfrozen.
 """
 

@@ -67,8 +67,10 @@ def main(argv=None) -> int:
     # port (4200), not this server's, and shows "Can't connect to Server API".
     os.environ["PREFECT_UI_API_URL"] = f"http://127.0.0.1:{args.port}/api"
     files = Files(args.home)
-    # knoxel._gc: no collection while Prefect's server is imported and started (a third of its CPU
-    # went to full passes over objects that live as long as it does); once it serves they are frozen
+    # knoxel._gc: no collection while Prefect's server is imported and started (a quarter of its CPU
+    # went to full passes over objects that live as long as it does); once it serves they are frozen.
+    # Not collected first: what was garbage then (~6,500 objects) stays, rather than a 0.4 s full pass
+    # holding the interpreter while the first commands connect.
     gc.disable()
 
     import uvicorn

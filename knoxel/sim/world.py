@@ -435,7 +435,8 @@ class World:
 
         All tuples: a recording keeps ~10^5 of them, and a tuple of numbers and strings is dropped
         from the garbage collector's lists, while a list is traversed by every full collection
-        (they took 15 % of a stage); ``_states_frame`` makes the joints lists again."""
+        (with the modules' objects, they took up to 13 % of a stage); ``_states_frame`` makes the
+        joints lists again."""
         cid = self.client
         if self.robot is not None:
             self.robot.sync()
@@ -627,7 +628,7 @@ class World:
 def _states_frame(states: list[tuple]) -> pd.DataFrame:
     """``body_states`` rows (after their frame and time) as a table, the joints as lists (schemas.BodyStates)."""
     df = pd.DataFrame(states, columns=STATE_COLUMNS[1:])
-    df["joints"] = [list(q) for q in df["joints"]]
+    df["joints"] = pd.Series([list(q) for q in df["joints"]], index=df.index, dtype=object)  # also when empty
     return df
 
 

@@ -2,7 +2,7 @@
 
 Freezing is what keeps the collector's full passes from walking every module and model of
 the process while the simulator runs; it must end with the stage, or cyclic garbage from
-before the stage would never be freed (``tasks._stage._old_objects_frozen``)."""
+before the stage would never be freed (``knoxel._gc.older_objects_frozen``)."""
 
 from __future__ import annotations
 

@@ -78,7 +78,9 @@ def test_demo_runs_side_by_side_and_reports_each_in_the_order_given(tmp_path):
     try:
         side = _demo(good, bad, good, "--data", data, "--jobs", "2", env=env)
         status = subprocess.run([str(BIN / "knoxel"), "server", "status"], env=env, capture_output=True, text=True)
-        recorded = _task_runs(re.search(r"API (http://\S+/api)", status.stdout).group(1)) if status.returncode == 0 else []
+        said = _stages_said(data)
+        recorded = _task_runs(re.search(r"API (http://\S+/api)", status.stdout).group(1), said) \
+            if status.returncode == 0 else []
         # One at a time in the command's own process (everything now cached) says the same.
         one = _demo(good, bad, good, "--data", data, "--jobs", "1", env=env)
     finally:
@@ -113,15 +115,20 @@ def test_demo_runs_side_by_side_and_reports_each_in_the_order_given(tmp_path):
 
     # Prefect's server has every stage of the side-by-side runs as its run record says it ended: a
     # worker process ends without the interpreter's teardown, but not before Prefect sent its records.
-    said = sorted((name, stage["stage"], stage["state"]) for name in ("experiment1", "no-green")
-                  for path in sorted((data / name / "runs").glob("*.json"))[: 2 if name == "experiment1" else 1]
-                  for stage in json.loads(path.read_text())["stages"] if stage["state"] != "Skipped")
     assert recorded == said
 
 
-def _task_runs(api: str, wait: float = 60.0) -> list[tuple[str, str, str]]:
-    """(scenario, task, state) of every task run on the server, once none is still pending or running
-    (the server records them from Prefect's events, a moment after they were sent)."""
+def _stages_said(data: Path) -> list[tuple[str, str, str]]:
+    """(scenario, stage, state) of every stage that ran or was found in the side-by-side runs, as their
+    run records (the first two of experiment1's, the first of no-green's) say it ended."""
+    return sorted((name, stage["stage"], stage["state"]) for name in ("experiment1", "no-green")
+                  for path in sorted((data / name / "runs").glob("*.json"))[: 2 if name == "experiment1" else 1]
+                  for stage in json.loads(path.read_text())["stages"] if stage["state"] != "Skipped")
+
+
+def _task_runs(api: str, expected: list, wait: float = 60.0) -> list[tuple[str, str, str]]:
+    """(scenario, task, state) of every task run on the server, once they are ``expected`` or ``wait``
+    seconds have passed (the server records them from Prefect's events, a moment after they were sent)."""
     def post(path: str) -> list[dict]:
         req = urllib.request.Request(f"{api}/{path}", data=b"{}", headers={"content-type": "application/json"})
         with urllib.request.urlopen(req, timeout=30) as r:
@@ -130,10 +137,9 @@ def _task_runs(api: str, wait: float = 60.0) -> list[tuple[str, str, str]]:
     deadline = time.time() + wait
     while True:
         flows = {f["id"]: f["name"].removesuffix("-seed1") for f in post("flow_runs/filter")}
-        tasks = post("task_runs/filter")
-        final = all(t["state_type"] in ("COMPLETED", "FAILED") for t in tasks)
-        if final or time.time() > deadline:
-            return sorted((flows.get(t["flow_run_id"], "?"), t["name"], t["state_name"]) for t in tasks)
+        found = sorted((flows.get(t["flow_run_id"], "?"), t["name"], t["state_name"]) for t in post("task_runs/filter"))
+        if found == expected or time.time() > deadline:
+            return found
         time.sleep(1)
 
 

@@ -89,16 +89,16 @@ def _child(spec, conn) -> None:
 
 
 def _end_now() -> None:
-    """End the worker once its outcome is sent. Its exit handlers run, as at any exit (Prefect's send
-    the records they still hold); the interpreter's teardown does not: freeing the run's objects one
-    by one took 1.5 s, and the command waits for the process to end before it reports the run.
-    (Only Prefect's daemon threads are left by then; with another thread alive, it ends the usual way.)"""
+    """End the worker once its outcome is sent: what a normal exit does first, in its order, and then
+    not the interpreter's teardown, which freed the run's objects one by one for 1.5 s while the
+    command waited for the process to end before it reported the run. ``threading._shutdown`` is
+    where Prefect's events worker sends what it still holds (``threading._register_atexit``) and
+    where other threads are joined; then the ``atexit`` handlers (logging's flush among them)."""
     import atexit
     import sys
     import threading
 
-    if any(t.is_alive() and not t.daemon and t is not threading.current_thread() for t in threading.enumerate()):
-        return
+    threading._shutdown()
     atexit._run_exitfuncs()
     sys.stdout.flush()
     sys.stderr.flush()
