@@ -150,3 +150,21 @@ def test_an_object_below_the_desk_top_is_hidden_by_the_desk():
         assert "c" not in set(cameras.frame(np.random.default_rng(2)).object_id)
         (_, images), = cameras.shots()
         assert (images.seg == w.desk_bodies["d"]).sum() > 1000  # the desk was drawn, and hides it
+
+
+def test_the_render_cache_measures_what_rendering_every_frame_measures():
+    """The cache decides from the bodies' poses whether to render again; what it hands the
+    measurement must be what a render would give, so no pose reaches the frame but through pixels.
+    A frame with nothing moved (a cache hit) and one after an object moved, cached and uncached."""
+    with _world() as w:
+        cached, fresh = DeskCameras(w, VisionParams()), DeskCameras(w, VisionParams(cache=False))
+        for step in range(3):
+            if step == 2:
+                pos, orn = p.getBasePositionAndOrientation(w.objects["c"].body, physicsClientId=w.client)
+                p.resetBasePositionAndOrientation(w.objects["c"].body, [pos[0] + 0.04, pos[1], pos[2]], orn,
+                                                  physicsClientId=w.client)
+            a = cached.frame(np.random.default_rng(step))
+            b = fresh.frame(np.random.default_rng(step))
+            assert a.equals(b), step
+        assert cached.renders == 2 < fresh.renders == 3  # the second frame was the cache's
+        assert abs(a.set_index("object_id").loc["c", "x"] - (pos[0] + 0.04)) < 0.004  # the move is seen
