@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from knoxel.sim._quiet import pybullet as p
-from knoxel.sim.vision import Images, View, colours, known_objects, measure
+from knoxel.sim.vision import Images, View, colours, known_objects, measure, perceived
 from knoxel.sim.vision_params import VisionParams
 from knoxel.sim.world import DESK_RGBA, World
 
@@ -158,6 +158,10 @@ class DeskCameras:
     def frame(self, rng: np.random.Generator) -> pd.DataFrame:
         """The objects perceived now (``knoxel.sim.vision.DETECTION_COLUMNS``)."""
         return measure(self.shots(), self._objects, self.params, rng)
+
+    def perceived(self, rng: np.random.Generator) -> list[dict]:
+        """``frame`` as records (``knoxel.sim.vision.perceived``)."""
+        return perceived(self.shots(), self._objects, self.params, rng)
 
     def colours(self) -> dict[str, tuple[float, float, float]]:
         """Colours of the objects visible now, from their own pixels (unseen ones are absent)."""

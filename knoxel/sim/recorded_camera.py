@@ -18,7 +18,7 @@ from knoxel.sim.desk_cameras import DeskCameras
 from knoxel.sim.params import SimParams, derive_seed
 from knoxel.sim.robot import Robot
 from knoxel.sim.vision_params import VisionParams
-from knoxel.sim.world import World
+from knoxel.sim.world import POSE_COLUMNS, World
 
 
 def render_step(body_states: pd.DataFrame, fps: float) -> int:
@@ -44,19 +44,30 @@ def rebuild(scenario: Scenario, demo_index: int, params: SimParams) -> World:
     return world
 
 
+def _runs(values: np.ndarray) -> list[tuple[int, int]]:
+    """(start, end) of each run of equal neighbours in ``values``, in order (none for none)."""
+    if len(values) == 0:
+        return []
+    starts = np.flatnonzero(np.r_[True, values[1:] != values[:-1]])
+    return list(zip(starts.tolist(), np.r_[starts[1:], len(values)].tolist()))
+
+
 def film_demonstration(scenario: Scenario, demo_index: int, states: pd.DataFrame, sim: SimParams,
                        vision: VisionParams, seed: int) -> tuple[pd.DataFrame, DeskCameras]:
     """schemas.Frames of one demonstration (``states``: its BodyStates rows) and the cameras used."""
     step = render_step(states, vision.fps)
     rng = np.random.default_rng(derive_seed(seed, "camera", demo_index))
     rows = []
+    # the rendered frames' rows taken apart once (per frame, pandas cost a tenth of the stage)
+    shown = states[states["frame"] % step == 0].sort_values("frame", kind="stable")
+    names, joints = shown["body"].tolist(), shown["joints"].tolist()
+    poses, times = shown[list(POSE_COLUMNS)].to_numpy(float).tolist(), shown["time"].to_numpy(float)
     with rebuild(scenario, demo_index, sim) as world:
         cams = DeskCameras(world, vision)
-        for k, (frame, fs) in enumerate(states[states["frame"] % step == 0].groupby("frame", sort=True)):
-            world.set_body_states(fs)
-            seen = cams.frame(rng)
-            t = float(fs["time"].iloc[0])
-            rows.extend((demo_index, k, t, r.object_id, r.x, r.y, r.z) for r in seen.itertuples(index=False))
+        for k, (a, b) in enumerate(_runs(shown["frame"].to_numpy())):
+            world.set_body_state_rows(names[a:b], poses[a:b], joints[a:b])
+            t = float(times[a])
+            rows.extend((demo_index, k, t, d["object_id"], d["x"], d["y"], d["z"]) for d in cams.perceived(rng))
     return pd.DataFrame(rows, columns=FRAME_COLUMNS), cams
 
 

@@ -332,6 +332,13 @@ def measure(shots: Sequence[tuple[View, Images]], known: KnownTable, params: Vis
     object is perceived when some view shows at least ``min_visible`` of its top face; its
     position is the one of the view that shows most of it (the most pixels, then the first view,
     breaking ties)."""
+    return pd.DataFrame(perceived(shots, known, params, rng), columns=DETECTION_COLUMNS)
+
+
+def perceived(shots: Sequence[tuple[View, Images]], known: KnownTable, params: VisionParams,
+              rng: np.random.Generator) -> list[dict]:
+    """``measure``'s rows as ``DETECTION_COLUMNS`` records, by object id (filming a recording makes
+    hundreds of frames: a table each cost as much as a fifth of measuring them)."""
     objects = known_objects(known)
     best: dict[str, dict] = {}
     for view, images in shots:
@@ -339,8 +346,7 @@ def measure(shots: Sequence[tuple[View, Images]], known: KnownTable, params: Vis
             b = best.get(d["object_id"])
             if b is None or (d["visible"], d["pixels"]) > (b["visible"], b["pixels"]):
                 best[d["object_id"]] = d
-    rows = sorted((d for d in best.values() if d["visible"] >= params.min_visible), key=lambda d: d["object_id"])
-    return pd.DataFrame(rows, columns=DETECTION_COLUMNS)
+    return sorted((d for d in best.values() if d["visible"] >= params.min_visible), key=lambda d: d["object_id"])
 
 
 def colours(shots: Sequence[tuple[View, Images]], known: KnownTable, min_pixels: int) -> dict[str, tuple[float, float, float]]:

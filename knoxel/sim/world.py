@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Iterable
+from typing import Iterable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -23,7 +23,8 @@ from knoxel.sim.rest import UNSIMULATED, Mode, RestGuard
 # collision groups: desks/floor, objects, robot
 GROUP_STATIC, GROUP_OBJECT, GROUP_ROBOT = 1, 2, 4
 
-STATE_COLUMNS = ["demo", "frame", "time", "body", "x", "y", "z", "qx", "qy", "qz", "qw", "joints"]
+POSE_COLUMNS = ("x", "y", "z", "qx", "qy", "qz", "qw")
+STATE_COLUMNS = ["demo", "frame", "time", "body", *POSE_COLUMNS, "joints"]
 
 DESK_RGBA = (0.62, 0.48, 0.33, 1.0)
 
@@ -453,9 +454,15 @@ class World:
 
     def set_body_states(self, states: pd.DataFrame) -> None:
         """Put every named body in a recorded state (``body_states`` rows) without stepping the physics."""
+        self.set_body_state_rows(states["body"].tolist(), states[list(POSE_COLUMNS)].to_numpy(float).tolist(),
+                                 states["joints"].tolist())
+
+    def set_body_state_rows(self, names: Sequence[str], poses: Sequence[Sequence[float]],
+                            joints: Sequence[Sequence[float]]) -> None:
+        """``set_body_states`` on the columns taken apart: body names, poses (``POSE_COLUMNS``) and joint
+        positions (a camera filming a recording takes the table apart once, not once a frame)."""
         cid, bodies = self.client, self.movable_bodies()
-        poses = states[["x", "y", "z", "qx", "qy", "qz", "qw"]].to_numpy(float).tolist()
-        for name, pose, joints in zip(states["body"].tolist(), poses, states["joints"].tolist()):
+        for name, pose, joints in zip(names, poses, joints):
             body = bodies[name]
             p.resetBasePositionAndOrientation(body, pose[:3], pose[3:], physicsClientId=cid)
             for j, q in enumerate(joints):
