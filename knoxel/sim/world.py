@@ -462,10 +462,10 @@ class World:
         """``set_body_states`` on the columns taken apart: body names, poses (``POSE_COLUMNS``) and joint
         positions (a camera filming a recording takes the table apart once, not once a frame)."""
         cid, bodies = self.client, self.movable_bodies()
-        for name, pose, joints in zip(names, poses, joints):
+        for name, pose, positions in zip(names, poses, joints):
             body = bodies[name]
             p.resetBasePositionAndOrientation(body, pose[:3], pose[3:], physicsClientId=cid)
-            for j, q in enumerate(joints):
+            for j, q in enumerate(positions):
                 p.resetJointState(body, j, float(q), physicsClientId=cid)
 
     # ------------------------------------------------------------------ geometry
