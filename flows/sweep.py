@@ -42,9 +42,12 @@ from knoxel.evaluation.sweep import plan_runs
 from knoxel.store import ArtifactRef, Store
 from knoxel.tasks import RunSpec
 
-# Dask's own INFO lines (scheduler, nanny, worker start and stop) would drown knoxel's table;
-# set here, before distributed is imported, and inherited by local worker processes.
-os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+# Dask's own log lines (scheduler, nanny, worker start and stop) would drown knoxel's table;
+# set here, before distributed is imported, and inherited by local worker processes. Not even
+# its ERROR lines: at shutdown a worker whose heartbeat was in flight when the scheduler closed
+# logs a traceback (seen once in CI) although nothing failed. Nothing is lost: a run that fails
+# in a worker is its row's error, and a worker that dies fails its future, which is a row too.
+os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
 
 LOCAL_CLUSTER = {"n_workers": 2, "threads_per_worker": 1, "processes": True}
 
@@ -115,7 +118,7 @@ def _dask_runner(address: str | None):
 
     # the environment variable above reaches the workers; this process's distributed may have read
     # its configuration before it was set (a nanny's "worker still alive, killing" at shutdown showed)
-    logging.getLogger("distributed").setLevel(logging.ERROR)
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
     if address:
         return DaskTaskRunner(address=address)
