@@ -147,6 +147,43 @@ def scenario_dir() -> Path:
     return SCENARIOS
 
 
+_TEMPLATE: list[Path] = []
+
+
+def _keep_as_template(home: Path, template: Path) -> None:
+    """A copy of a fresh server's database (migrated, blocks registered), taken before any run,
+    for the Prefect homes tests make: a server started in an empty home spends 8-10 s of CPU on
+    the migrations alone, and some 15 tests start one (what they test starts the server, not
+    the migrations). SQLite's backup API, since the server has the file open."""
+    import shutil
+    import sqlite3
+
+    src, dst = sqlite3.connect(home / "prefect.db"), sqlite3.connect(template / "prefect.db")
+    try:
+        src.backup(dst)
+    finally:
+        dst.close()
+        src.close()
+    if (home / "memo_store.toml").is_file():  # the blocks' registration, memoised by Prefect
+        shutil.copy2(home / "memo_store.toml", template / "memo_store.toml")
+    _TEMPLATE.append(template)
+
+
+@pytest.fixture(scope="session")
+def prefect_home(prefect_server):
+    """Make a Prefect home for a test's own server: ``prefect_home(path)`` returns ``path``,
+    holding a copy of a freshly started server's database (as after a first start)."""
+    import shutil
+
+    def make(path: Path) -> Path:
+        path.mkdir(parents=True, exist_ok=True)
+        for f in _TEMPLATE[-1].iterdir():
+            shutil.copy2(f, path / f.name)
+        return path
+
+    return make
+
+
 @pytest.fixture(scope="session")
 def prefect_server(tmp_path_factory):
     """A real Prefect server on 127.0.0.1 for the whole session; yields its API URL."""
@@ -171,6 +208,7 @@ def prefect_server(tmp_path_factory):
             proc.kill()
             raise RuntimeError(f"prefect server did not start: see {home / 'server.log'}")
         time.sleep(0.5)
+    _keep_as_template(home, tmp_path_factory.mktemp("prefect-template"))
     old = {k: os.environ.get(k) for k in ("PREFECT_API_URL", "PREFECT_HOME")}
     os.environ["PREFECT_API_URL"] = url
     os.environ["PREFECT_HOME"] = str(home)

@@ -69,8 +69,8 @@ def _wait_gone(pid: int, within: float) -> bool:
 
 
 @pytest.fixture
-def home(tmp_path, monkeypatch):
-    h = tmp_path / "prefect-home"
+def home(tmp_path, monkeypatch, prefect_home):
+    h = prefect_home(tmp_path / "prefect-home")
     env = {k: v for k, v in os.environ.items() if k != "PREFECT_API_URL"}
     env["PREFECT_HOME"] = str(h)
     monkeypatch.delenv("PREFECT_API_URL", raising=False)

@@ -68,13 +68,13 @@ def _states(out: str, heading: str) -> list[str]:
     raise AssertionError(f"no summary after {heading!r}")
 
 
-def test_demo_runs_side_by_side_and_reports_each_in_the_order_given(tmp_path):
+def test_demo_runs_side_by_side_and_reports_each_in_the_order_given(tmp_path, prefect_home):
     """Three scenarios, two at a time, the first one twice (one data dir), one failing; on a
     background server of a private Prefect home that the command itself starts."""
     good, bad = _copy(tmp_path, "experiment1"), _copy(tmp_path, "no-green", drop="green_prism_r")
     data = tmp_path / "data"
     env = {k: v for k, v in os.environ.items() if k != "PREFECT_API_URL"}
-    env.update(PREFECT_HOME=str(tmp_path / "prefect-home"), KNOXEL_SERVER_IDLE_TIMEOUT="600")
+    env.update(PREFECT_HOME=str(prefect_home(tmp_path / "prefect-home")), KNOXEL_SERVER_IDLE_TIMEOUT="600")
     try:
         side = _demo(good, bad, good, "--data", data, "--jobs", "2", env=env)
         status = subprocess.run([str(BIN / "knoxel"), "server", "status"], env=env, capture_output=True, text=True)

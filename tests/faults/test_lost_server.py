@@ -62,10 +62,9 @@ def _outcome(data: Path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def killed_server_run(tmp_path_factory):
+def killed_server_run(tmp_path_factory, prefect_home):
     root = tmp_path_factory.mktemp("lost-server")
-    home, data = root / "prefect", root / "data"
-    home.mkdir()
+    home, data = prefect_home(root / "prefect"), root / "data"
     try:
         run = _knoxel(home, "run", SCENARIO, "--data", data)
         killed_pid, deadline = None, time.time() + 600

@@ -31,9 +31,9 @@ def _get(url: str, body: dict | None = None):
 
 
 @pytest.fixture
-def own_server(tmp_path):
+def own_server(tmp_path, prefect_home):
     env = {k: v for k, v in os.environ.items() if k != "PREFECT_API_URL"}
-    env["PREFECT_HOME"] = str(tmp_path / "home")
+    env["PREFECT_HOME"] = str(prefect_home(tmp_path / "home"))
     env["KNOXEL_SERVER_IDLE_TIMEOUT"] = "600"  # s: a loaded machine's slow start does not count as idle
 
     def cli(*args):
