@@ -1,13 +1,15 @@
 """`knoxel run` prints its verdict, reruns from a stage on (`--from`), and fails a run whose goal
 does not hold by the simulator's truth even when perception says it holds (issues 22 and 19).
 
-Every run is real: one run of experiment1 through the real CLI, Prefect server, simulator and
-planners, then reruns of its last stages on the stored learning and plan.
+Every run is real: the session's run of experiment1 through the real CLI, Prefect server,
+simulator and planners (``scenario_runs``), then reruns of its last stages on a copy of its
+stored learning and plan.
 """
 
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 import yaml
@@ -26,14 +28,20 @@ def _record(data):
     return json.loads(max((data / "runs").glob("*.json"), key=lambda p: p.stat().st_mtime_ns).read_text())
 
 
+ON_THE_SESSION_RUN = pytest.mark.xdist_group("run-experiment1")
+
+
 @pytest.fixture(scope="module")
-def first(tmp_path_factory, prefect_server):
-    data = tmp_path_factory.mktemp("run") / "experiment1"
-    r = knoxel_cli("run", SCENARIOS / "experiment1.yaml", "--data", data)
+def first(scenario_runs, tmp_path_factory):
+    """A copy of the session's run of experiment1 (its reruns change the data dir) and that run's process."""
+    shared, r = scenario_runs["experiment1"]
     assert r.returncode == 0, r.stderr + r.stdout[-3000:]
+    data = tmp_path_factory.mktemp("run") / "experiment1"
+    shutil.copytree(shared, data)
     return data, r
 
 
+@ON_THE_SESSION_RUN
 def test_run_prints_its_verdict(first):
     data, r = first
     outcome = Store(data).load(Store(data).current("outcome"))
@@ -43,6 +51,7 @@ def test_run_prints_its_verdict(first):
     assert r.stderr.strip() == ""
 
 
+@ON_THE_SESSION_RUN
 def test_run_from_a_stage_takes_the_earlier_ones_from_the_store(first):
     data, _ = first
     before = _record(data)["artifacts"]
@@ -61,6 +70,7 @@ def test_run_from_a_stage_takes_the_earlier_ones_from_the_store(first):
     assert "PASS by the judging rule" in r.stdout
 
 
+@ON_THE_SESSION_RUN
 def test_run_from_refuses_what_cannot_run(first, tmp_path):
     data, _ = first
     for args, says in ((("--from", "nowhere"), "--from nowhere: unknown stage"),
