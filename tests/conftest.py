@@ -14,6 +14,7 @@ time stops them even if the session itself is killed.
 from __future__ import annotations
 
 import os
+import shutil
 import socket
 import subprocess
 import time
@@ -147,7 +148,9 @@ def scenario_dir() -> Path:
     return SCENARIOS
 
 
-_TEMPLATE: list[Path] = []
+def _template(tmp_path_factory) -> Path:
+    """Where this worker keeps the copy of its session server's fresh database (``prefect_home``)."""
+    return tmp_path_factory.getbasetemp() / "prefect-template"
 
 
 def _keep_as_template(home: Path, template: Path) -> None:
@@ -155,9 +158,9 @@ def _keep_as_template(home: Path, template: Path) -> None:
     for the Prefect homes tests make: a server started in an empty home spends 8-10 s of CPU on
     the migrations alone, and some 15 tests start one (what they test starts the server, not
     the migrations). SQLite's backup API, since the server has the file open."""
-    import shutil
     import sqlite3
 
+    template.mkdir()
     src, dst = sqlite3.connect(home / "prefect.db"), sqlite3.connect(template / "prefect.db")
     try:
         src.backup(dst)
@@ -166,19 +169,16 @@ def _keep_as_template(home: Path, template: Path) -> None:
         src.close()
     if (home / "memo_store.toml").is_file():  # the blocks' registration, memoised by Prefect
         shutil.copy2(home / "memo_store.toml", template / "memo_store.toml")
-    _TEMPLATE.append(template)
 
 
 @pytest.fixture(scope="session")
-def prefect_home(prefect_server):
+def prefect_home(prefect_server, tmp_path_factory):
     """Make a Prefect home for a test's own server: ``prefect_home(path)`` returns ``path``,
     holding a copy of a freshly started server's database (as after a first start)."""
-    import shutil
+    template = _template(tmp_path_factory)
 
     def make(path: Path) -> Path:
-        path.mkdir(parents=True, exist_ok=True)
-        for f in _TEMPLATE[-1].iterdir():
-            shutil.copy2(f, path / f.name)
+        shutil.copytree(template, path, dirs_exist_ok=True)
         return path
 
     return make
@@ -208,7 +208,7 @@ def prefect_server(tmp_path_factory):
             proc.kill()
             raise RuntimeError(f"prefect server did not start: see {home / 'server.log'}")
         time.sleep(0.5)
-    _keep_as_template(home, tmp_path_factory.mktemp("prefect-template"))
+    _keep_as_template(home, _template(tmp_path_factory))
     old = {k: os.environ.get(k) for k in ("PREFECT_API_URL", "PREFECT_HOME")}
     os.environ["PREFECT_API_URL"] = url
     os.environ["PREFECT_HOME"] = str(home)
