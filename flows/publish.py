@@ -8,8 +8,10 @@ It creates, for the flow run it is called in,
   with their formula, the goal (the problem's PDDL goal per concept, from ``goals``), the
   plan step by step, and the outcome;
 - a table artifact ``<scenario>-concepts-table``: one row per learned concept;
-- one link artifact ``<scenario>-file-<artifact>`` per Parquet and PNG file the run used or
-  wrote (a ``file://`` link to ``store.file(ref)``; Prefect stores it as markdown).
+- a markdown artifact ``<scenario>-files``: one row per Parquet and PNG file the run used or
+  wrote, with a ``file://`` link to ``store.file(ref)``. One artifact, not a link artifact per
+  file: each artifact is a request the server records (a run used 23 files; 23 requests were
+  ~0.8 s of CPU per run, client and server), and one list is also easier to read in the UI.
 
 Keys are lowercase letters, digits and dashes (Prefect's rule); the same key in a later run
 is a new version of that artifact on the server. Publishing never fails the run: an artifact
@@ -118,6 +120,24 @@ def concept_table(s: RunSummary) -> list[dict[str, Any]]:
             for c in s.concepts]
 
 
+def files_markdown(s: RunSummary) -> str:
+    """The Parquet and PNG files of the run as a markdown table: artifact, version (a ``file://``
+    link to the file), what it is. Empty when there are none."""
+    store = s.store
+    rows = []
+    for art, ref in sorted(s.refs.items()):
+        entry = store.catalog[art]
+        if entry.kedro["type"] not in LINK_TYPES:
+            continue
+        path = store.file(ref)
+        if path.is_file():
+            uri = path.as_uri().replace("(", "%28").replace(")", "%29")  # a markdown link ends at ")"
+            rows.append(f"| {art} | [{ref}]({uri}) | {_md_cell(entry.description)} |")
+    if not rows:
+        return ""
+    return "\n".join(["| artifact | version | what it is |", "| --- | --- | --- |", *rows]) + "\n"
+
+
 def run_summary(trace) -> RunSummary | None:
     """The facts of ``trace``'s run (``RunSummary``), taken from the newest earlier run record that
     read the same versions when there is one: a warm rerun loads no table to publish. None, after
@@ -141,7 +161,7 @@ def publish_run(trace, summary: RunSummary | None = None) -> dict[str, Any]:
     """Create the Prefect artifacts of ``trace``'s run (of ``summary``, its facts, when given);
     returns {"created": {key: id}, "failed": {key: reason}}. Never raises (a failure is logged
     as a warning)."""
-    from prefect.artifacts import create_link_artifact, create_markdown_artifact, create_table_artifact
+    from prefect.artifacts import create_markdown_artifact, create_table_artifact
 
     pub = _Publisher()
     s = summary if summary is not None else run_summary(trace)
@@ -149,22 +169,16 @@ def publish_run(trace, summary: RunSummary | None = None) -> dict[str, Any]:
         pub.failed["*"] = "the run's facts could not be gathered"
         return {"created": pub.created, "failed": pub.failed}
     try:
-        store = s.store
         base = slug(s.scenario)
         pub(f"{base}-summary", create_markdown_artifact, markdown=summary_markdown(s),
             description=f"knoxel run of {s.scenario}: concepts, goal, plan, outcome")
         if s.concepts:
             pub(f"{base}-concepts-table", create_table_artifact, table=concept_table(s),
                 description=f"concepts learned in the knoxel run of {s.scenario}")
-        for art, ref in sorted(s.refs.items()):
-            entry = store.catalog[art]
-            if entry.kedro["type"] not in LINK_TYPES:
-                continue
-            path = store.file(ref)
-            if not path.is_file():
-                continue
-            pub(f"{base}-file-{slug(art)}", create_link_artifact, link=path.as_uri(), link_text=f"{ref}",
-                description=f"{art}: {entry.description}")
+        files = files_markdown(s)
+        if files:
+            pub(f"{base}-files", create_markdown_artifact, markdown=files,
+                description=f"the Parquet and PNG files the knoxel run of {s.scenario} used or wrote")
     except Exception as e:  # noqa: BLE001 - publishing must never fail the run
         pub.failed["*"] = f"{type(e).__name__}: {e}"
         log.warning("knoxel: could not publish the run's Prefect artifacts: %s: %s", type(e).__name__, e)

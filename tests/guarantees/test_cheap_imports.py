@@ -124,7 +124,7 @@ except SystemExit as e:
         first, second = _flow_run_ids(client, data)
         a, b = _artifacts(client, first), _artifacts(client, second)
     assert set(a) == set(b) and "experiment1-summary" in b and "experiment1-concepts-table" in b
-    assert {k for k in b if k.startswith("experiment1-file-")}, sorted(b)
+    assert "experiment1-files" in b, sorted(b)
     for key in a:
         if key == "experiment1-summary":
             assert "| simulate | Cached |" in b[key] and "| simulate | Completed |" in a[key]

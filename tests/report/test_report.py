@@ -93,13 +93,12 @@ def test_the_run_publishes_summary_concepts_and_links_as_prefect_artifacts(run_d
     assert sorted(r["words"] for r in rows) == sorted(concepts["words"])
     assert {"relation", "source", "target", "formula"} <= set(rows[0])
 
-    # Prefect stores a link artifact as markdown: [text](link)
-    links = {a.key: m.group(1) for a in by_type.get("markdown", [])
-             if (m := re.fullmatch(r"\[[^\]]*\]\(([^)]+)\)", a.data.strip()))}
+    # the files: one markdown table, a row per Parquet or PNG file: | artifact | [version](file://...) | ... |
+    (files,) = [a for a in by_type.get("markdown", []) if a.key == "experiment1-files"]
+    links = {m.group(1): m.group(2) for m in re.finditer(r"^\| (\w+) \| \[[^\]]*\]\(([^)]+)\) \|", files.data, re.M)}
     for name in ("concepts", "frames", "plan", "speed_plot", "concept_plot", "scene_before", "scene_after"):
-        key = f"experiment1-file-{name.replace('_', '-')}"
-        assert key in links, sorted(links)
-        url = urlparse(links[key])
+        assert name in links, sorted(links)
+        url = urlparse(links[name])
         assert url.scheme == "file"
         assert Path(unquote(url.path)) == store.file(store.current(name))
 
@@ -123,7 +122,7 @@ def test_an_artifact_the_api_refuses_is_a_warning_not_a_failure(run_dir, prefect
         raise httpx.HTTPStatusError("422 Unprocessable Entity", request=request,
                                     response=httpx.Response(422, request=request))
 
-    for name in ("create_markdown_artifact", "create_table_artifact", "create_link_artifact"):
+    for name in ("create_markdown_artifact", "create_table_artifact"):
         monkeypatch.setattr(prefect.artifacts, name, refuse)
     store = Store(run_dir)
     run = store.runs()[-1]
@@ -146,7 +145,8 @@ def test_an_artifact_the_api_refuses_is_a_warning_not_a_failure(run_dir, prefect
     finally:
         logging.getLogger("knoxel.publish").removeHandler(keep)
     assert not result["created"] and "experiment1-summary" in result["failed"]
-    assert len(result["failed"]) > 5  # every artifact was tried
+    # every artifact was tried
+    assert set(result["failed"]) == {"experiment1-summary", "experiment1-concepts-table", "experiment1-files"}
     assert any("refused" in r.getMessage() and r.levelno == logging.WARNING for r in keep.records)
 
     calls = []
