@@ -48,6 +48,11 @@ from knoxel.tasks import RunSpec
 # logs a traceback (seen once in CI) although nothing failed. Nothing is lost: a run that fails
 # in a worker is its row's error, and a worker that dies fails its future, which is a row too.
 os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
+# Each worker's statistical profiler samples every thread's stack every 10 ms, for the dashboard's
+# profile page: a two-run sweep of `place` took ~3 s more CPU with it (45-48 s against 43-45 s of
+# user and system CPU, the workers' included). Set DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=true
+# to have it back.
+os.environ.setdefault("DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED", "false")
 
 LOCAL_CLUSTER = {"n_workers": 2, "threads_per_worker": 1, "processes": True}
 
