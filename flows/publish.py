@@ -30,7 +30,8 @@ from knoxel.say import warnings_logger
 
 log = warnings_logger("knoxel.publish")
 
-LINK_TYPES = ("pandas.ParquetDataset", "pillow.ImageDataset")
+# the artifacts listed in ``<scenario>-files``: those stored as a file a person opens (a table, a picture)
+FILE_TYPES = ("pandas.ParquetDataset", "pillow.ImageDataset")
 
 
 def _unreachable(e: BaseException) -> bool:
@@ -123,13 +124,12 @@ def concept_table(s: RunSummary) -> list[dict[str, Any]]:
 def files_markdown(s: RunSummary) -> str:
     """The Parquet and PNG files of the run as a markdown table: artifact, version (a ``file://``
     link to the file), what it is. Empty when there are none."""
-    store = s.store
     rows = []
     for art, ref in sorted(s.refs.items()):
-        entry = store.catalog[art]
-        if entry.kedro["type"] not in LINK_TYPES:
+        entry = s.store.catalog[art]
+        if entry.kedro["type"] not in FILE_TYPES:
             continue
-        path = store.file(ref)
+        path = s.file(art)
         if path.is_file():
             uri = path.as_uri().replace("(", "%28").replace(")", "%29")  # a markdown link ends at ")"
             rows.append(f"| {art} | [{ref}]({uri}) | {_md_cell(entry.description)} |")
